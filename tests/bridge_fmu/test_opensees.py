@@ -20,7 +20,14 @@ import math
 import numpy as np
 import pytest
 
-ops = pytest.importorskip("openseespy.opensees")
+# On Linux openseespy needs the system BLAS/LAPACK; without them its import raises RuntimeError
+# ("Failed to import openseespy on Linux."), which pytest.importorskip does not catch.
+OPENSEES_SKIP_REASON = ("openseespy needs the Debian packages libblas3 liblapack3 "
+                        "(apt-get install libblas3 liblapack3); importing it failed: ")
+try:
+    from openseespy import opensees as ops
+except Exception as exc:  # ImportError, RuntimeError from openseespy's platform loader, OSError
+    pytest.skip(OPENSEES_SKIP_REASON + f"{type(exc).__name__}: {exc}", allow_module_level=True)
 
 from bridge_fmu.model import BridgeModel, BridgeParameters
 
