@@ -79,6 +79,7 @@ class SuspensionElement:
     stiffness: np.ndarray     # N/m, (kx, ky, kz)
     damping: np.ndarray       # N·s/m
     kind: str                 # "primary" or "secondary"
+    far_end: int = -1         # body holding the spring's end away from the spring plane (upper or lower)
 
 
 class VehicleModel:
@@ -103,6 +104,8 @@ class VehicleModel:
         for k, b in enumerate(WHEELSET_BODIES):
             self.B[6 * b:6 * b + 6, 6 * k:6 * k + 6] = np.eye(6)
         self.elements = self._build_elements()
+        self.bump_stop = p.lateral_bump_stop
+        self._bump_rows, self._bump_offset = self._bump_stop_rows()
         self._assemble()
         self._prepare_quadratic_remainder()
         self._prepare_seismic()
@@ -121,7 +124,7 @@ class VehicleModel:
                     np.array([sx * lb, side * b2, p.secondary_height - h[CARBODY]]),
                     np.array([0.0, side * b2, p.secondary_height - h[bogie]]),
                     np.array([p.secondary.kx, p.secondary.ky, p.secondary.kz]),
-                    np.array([p.secondary.cx, p.secondary.cy, p.secondary.cz]), "secondary"))
+                    np.array([p.secondary.cx, p.secondary.cy, p.secondary.cz]), "secondary", far_end=bogie))
         for k, ws in enumerate(WHEELSET_BODIES):
             bogie = BOGIE_1 if k < 2 else BOGIE_2
             sx = +1.0 if k % 2 == 0 else -1.0
@@ -131,7 +134,7 @@ class VehicleModel:
                     np.array([sx * lw, side * b1, p.primary_height - h[bogie]]),
                     np.array([0.0, side * b1, p.primary_height - h[ws]]),
                     np.array([p.primary.kx, p.primary.ky, p.primary.kz]),
-                    np.array([p.primary.cx, p.primary.cy, p.primary.cz]), "primary"))
+                    np.array([p.primary.cx, p.primary.cy, p.primary.cz]), "primary", far_end=bogie))
         return els
 
     def _element_map(self, el):
@@ -144,6 +147,22 @@ class VehicleModel:
         r_lo = np.array([0.0, 0.0, self.cg_height[el.lower]]) + el.p_lower
         delta0 = R @ r_up + t - r_lo
         return G, delta0, R
+
+    def _bump_stop_rows(self):
+        """Lateral deflection d = d0 + g q (m, bogie-frame y) of the car body relative to each bogie at the
+        bump stop (bogie centre, secondary spring plane): rows g (2 x N_DOF) and offsets d0 (the chord
+        offset of the design position on a curve, lb²/(2R) outwards)."""
+        p = self.params
+        rows, offsets = [], []
+        for bogie, sx in ((BOGIE_1, +1.0), (BOGIE_2, -1.0)):
+            el = SuspensionElement(f"bump_stop_{bogie}", CARBODY, bogie,
+                                   np.array([sx * p.half_bogie_spacing, 0.0, p.secondary_height - self.cg_height[CARBODY]]),
+                                   np.array([0.0, 0.0, p.secondary_height - self.cg_height[bogie]]),
+                                   np.zeros(3), np.zeros(3), "bump_stop")
+            G, delta0, _ = self._element_map(el)
+            rows.append(G[1])
+            offsets.append(delta0[1])
+        return np.array(rows), np.array(offsets)
 
     def _anti_roll_rows(self):
         rows = []
@@ -176,6 +195,9 @@ class VehicleModel:
             for body, pt, f_on_body in ((el.upper, el.p_upper, -(R.T @ F0)), (el.lower, el.p_lower, F0)):
                 i = 6 * body + 3
                 K_geo[i:i + 3, i:i + 3] -= skew(f_on_body) @ skew(pt)
+            K_line, f_line = self._preload_line_of_action(el, G, delta0, R, F0)
+            K_geo += K_line
+            f_susp += f_line
         self.K_geometric = K_geo
         # frame (quadratic-velocity) terms linearised exactly (they are at most quadratic)
         f_v0, Kv, Cv = self._linearise_frame_forces()
@@ -188,6 +210,43 @@ class VehicleModel:
         for b in range(N_BODIES):
             self.f_gravity[6 * b:6 * b + 3] = self.mass[b] * g
         self.f_static = self.f_gravity + f_susp + f_v0
+
+    def _preload_line_of_action(self, el, G, delta0, R, F0):
+        """Stiffness and constant load of the preload acting along the spring's line of action.
+
+        The element is a spring with one end in the spring plane (point P of the body whose plane the data
+        give: the car body's support plane for a secondary spring, the axlebox seat for a primary coil) and
+        the other end a length L away along the spring axis e on the ``far_end`` body (the bogie in both
+        cases). Its static load f = -F0 (on the upper body; F0 is the force on the lower one) acts along
+        the line joining the two ends, a force pair without a couple; the elastic force K Delta acts at the
+        coincident plane points. With d the relative displacement of the two ends,
+
+            f_pre = |f| (L e + d) / |L e + d| = f + |f|/L P d + O(d²),   P = I - e e^T,
+            d = Delta + L w x e   (w: rotation of the far-end body),
+
+        and the elastic stiffness is the *loaded* one of the data, i.e. it contains the tilt term:
+        K = K_el - |f|/L P (the lateral/longitudinal stiffness of an air spring or a coil spring is measured
+        under its working load). Summing the tilted preload and K_el Delta, the force through the plane
+        point is f - K Delta + w x f and the far-end body receives in addition the couple f x Delta (the
+        moment of the tilted pair about its own end point); every L-dependent term cancels (the
+        second-order moment of the far end's lever L about its rotated axis against the tilt |f| L |w x e|²/2),
+        so the spring length is not needed. The extra generalized force over the fixed-direction preload is
+
+            g = E^T skew(f) (Delta0 + G q) - G^T skew(f) E q     (E: far-end rotation in lower-frame axes)
+
+        i.e. a constant E^T skew(f) Delta0 (the chord offset of the design position on a curve) and the
+        symmetric stiffness K_line = G^T skew(f) E - E^T skew(f) G. Action = reaction with a common line:
+        the net moment of every element's forces about any point vanishes to first order in q (and the
+        old fixed-direction pair, which left the couple f x Delta, is gone)."""
+        f = -np.asarray(F0, dtype=float)            # preload on the upper body, lower-frame axes
+        if not f.any():
+            return np.zeros((N_DOF, N_DOF)), np.zeros(N_DOF)
+        E = np.zeros((3, N_DOF))
+        i = 6 * el.far_end + 3
+        E[:, i:i + 3] = R if el.far_end == el.upper else np.eye(3)
+        S = skew(f)
+        K_line = G.T @ S @ E - E.T @ S @ G
+        return K_line, E.T @ (S @ delta0)
 
     def _straight_track_preloads(self):
         """Spring forces (lower frame axes) of the static equilibrium on straight level track under
@@ -274,6 +333,37 @@ class VehicleModel:
         v = np.asarray(v, dtype=float)
         return self._quad_coef * v[self._quad_j1] * v[self._quad_j2]
 
+    # ------------------------------------------------------------------ bump stops (explicit, non-linear)
+    def bump_stop_deflections(self, q):
+        """Lateral deflection (m) of the car body relative to bogie 1 and bogie 2 at their bump stops."""
+        return self._bump_offset + self._bump_rows @ np.asarray(q, dtype=float)
+
+    def bump_stop_forces(self, q):
+        """Generalized forces (N, N·m) of the two lateral bump stops car body - bogie at state q.
+
+        Each stop acts on the lateral deflection d = d0 + g q at the bogie centre in the secondary plane:
+        force -F(d) on the car body and +F(d) on the bogie (bogie-frame y, at their coincident points),
+        F the vehicle file's law (zero within the free play, then k1 e + k3 e³, odd). Non-linear, so it is
+        an explicit load (see :meth:`nonlinear_remainder`); zero at q = 0 and in the play."""
+        d = self.bump_stop_deflections(q)
+        play = self.bump_stop.free_play
+        if abs(d[0]) <= play and abs(d[1]) <= play:
+            return np.zeros(N_DOF)
+        F = np.array([self.bump_stop.force(x) for x in d])
+        return -(self._bump_rows.T @ F)
+
+    def bump_stop_stiffness(self, q):
+        """Tangent stiffness -d(bump_stop_forces)/dq (N_DOF x N_DOF) at q (for the quasi-static solve)."""
+        d = self.bump_stop_deflections(q)
+        k = np.array([self.bump_stop.tangent_stiffness(x) for x in d])
+        return self._bump_rows.T @ (k[:, None] * self._bump_rows)
+
+    def nonlinear_remainder(self, q, v):
+        """All explicit (state-dependent, non-linear) generalized forces: the rate-quadratic part of F_v
+        (:meth:`frame_force_remainder`) plus the bump-stop forces. M q'' = f_static + F_G - K q - C q'
+        + nonlinear_remainder(q, q') + B f_contact is the complete equation of motion."""
+        return self.frame_force_remainder(v) + self.bump_stop_forces(q)
+
     # ------------------------------------------------------------------ loads
     def _prepare_seismic(self):
         """G_s (42 x 3): F_G = G_s Rz(V t / R)^T a_g (see :meth:`seismic_forces`)."""
@@ -297,7 +387,7 @@ class VehicleModel:
 
     def smooth_forces(self, t, q, v, ground_acc):
         """All non-contact generalized forces M q'' = f (N, N·m)."""
-        return (self.f_static + self.seismic_forces(t, ground_acc) + self.frame_force_remainder(v)
+        return (self.f_static + self.seismic_forces(t, ground_acc) + self.nonlinear_remainder(q, v)
                 - self.K @ q - self.C @ v)
 
     # ------------------------------------------------------------------ linear analysis
@@ -322,12 +412,24 @@ class VehicleModel:
         lam, vec = np.linalg.eig(A)
         return lam, vec[:n], keep
 
-    def quasi_static_support_loads(self):
+    def quasi_static_support_loads(self, extra_load=None, tol=1e-9, max_iter=50):
         """Loads the rails must apply to the wheelsets (generalized, wheelset frame axes; shape (4, 6)) in
-        the quasi-static state on the curve, wheelsets held at q = 0 (rigid rails): solves K q = f for the
-        other bodies and returns -f on the wheelset DOFs (their own inertia loads included)."""
+        the quasi-static state on the curve, wheelsets held at q = 0 (rigid rails): solves
+        K q = f + f_bump(q) for the other bodies (Newton on the bump-stop law; one linear solve while the
+        stops are open) and returns -(f - K q + f_bump(q)) on the wheelset DOFs (their own inertia loads
+        included). ``extra_load`` (N_DOF) is a constant load added to f (e.g. a steady lateral load)."""
         free = np.array([i for i in range(N_DOF) if i // 6 not in WHEELSET_BODIES])
+        f = self.f_static if extra_load is None else self.f_static + np.asarray(extra_load, dtype=float)
+        Kff = self.K[np.ix_(free, free)]
         q = np.zeros(N_DOF)
-        q[free] = np.linalg.solve(self.K[np.ix_(free, free)], self.f_static[free])
-        residual = self.f_static - self.K @ q
+        q[free] = np.linalg.solve(Kff, f[free])
+        scale = float(np.max(np.abs(f))) + 1.0
+        for _ in range(max_iter):
+            residual = f - self.K @ q + self.bump_stop_forces(q)
+            if np.max(np.abs(residual[free])) < tol * scale:
+                break
+            Kt = Kff + self.bump_stop_stiffness(q)[np.ix_(free, free)]
+            q[free] += np.linalg.solve(Kt, residual[free])
+        else:
+            raise RuntimeError("quasi-static state with the bump stops did not converge")
         return q, -residual.reshape(N_BODIES, 6)[list(WHEELSET_BODIES)]

@@ -6,17 +6,24 @@ A vehicle file has the tables ``[vehicle]`` (name, source, assumptions), ``[carb
 semi-spacings of the primary and secondary springs, heights above the rail plane of the primary spring
 plane, the bogie CG, the secondary spring plane and the car-body CG) and ``[primary]`` (per axlebox) /
 ``[secondary]`` (per side and bogie) with ``kx, ky, kz`` (N/m), ``cx, cy, cz`` (N·s/m) and, secondary
-only, ``anti_roll_stiffness`` (N·m/rad per bogie). Shipped sets: ``data/crh380a.toml`` (default) and
-``data/manchester_benchmark_1.toml``.
+only, ``anti_roll_stiffness`` (N·m/rad per bogie), and ``[lateral_bump_stop]`` (one stop between the car
+body and each bogie, at the bogie centre in the secondary spring plane): ``free_play`` (m, the lateral
+clearance on either side), ``stiffness`` (N/m) and ``cubic_stiffness`` (N/m³) of the progressive law
+
+    F(d) = sign(d) (k1 e + k3 e³),   e = max(|d| - free_play, 0),
+
+d the lateral deflection of the car body relative to the bogie at the stop. Shipped sets:
+``data/crh380a.toml`` (default) and ``data/manchester_benchmark_1.toml``.
 """
 from __future__ import annotations
 
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from vbi_common import InputError, require_non_negative, require_positive
+from vbi_common import InputError, require_in_range, require_non_negative, require_positive
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 DEFAULT_VEHICLE_FILE = DATA_DIR / "crh380a.toml"
@@ -42,6 +49,40 @@ class SuspensionData:
 
 
 @dataclass(frozen=True)
+class BumpStopData:
+    """Lateral bump stop car body - bogie: free play, then F = k1 e + k3 e³ (e beyond the play), odd."""
+    free_play: float             # m, clearance on either side
+    stiffness: float             # N/m, k1 (slope at first contact)
+    cubic_stiffness: float       # N/m³, k3 (progressive part)
+
+    def force(self, d):
+        """Force magnitude with the sign of the deflection d (m): sign(d) (k1 e + k3 e³), zero in the play."""
+        e = max(abs(d) - self.free_play, 0.0)
+        return math.copysign(self.stiffness * e + self.cubic_stiffness * e ** 3, d) if e > 0.0 else 0.0
+
+    def tangent_stiffness(self, d):
+        """dF/dd (N/m): 0 in the play, k1 + 3 k3 e² beyond."""
+        e = abs(d) - self.free_play
+        return self.stiffness + 3.0 * self.cubic_stiffness * e * e if e > 0.0 else 0.0
+
+    def deflection(self, force):
+        """Inverse law: the deflection |d| at which the stop carries |force| (N), for checks and docs."""
+        f = abs(float(force))
+        if f == 0.0:
+            return 0.0
+        lo, hi = 0.0, 1.0
+        while self.stiffness * hi + self.cubic_stiffness * hi ** 3 < f:
+            hi *= 2.0
+        for _ in range(200):
+            mid = 0.5 * (lo + hi)
+            if self.stiffness * mid + self.cubic_stiffness * mid ** 3 < f:
+                lo = mid
+            else:
+                hi = mid
+        return self.free_play + 0.5 * (lo + hi)
+
+
+@dataclass(frozen=True)
 class VehicleParameters:
     name: str
     carbody: RigidBodyData
@@ -58,6 +99,7 @@ class VehicleParameters:
     carbody_cg_height: float
     primary: SuspensionData
     secondary: SuspensionData
+    lateral_bump_stop: BumpStopData
     source: str = ""
     assumptions: tuple = field(default_factory=tuple)
 
@@ -103,6 +145,21 @@ def _suspension(data, name, with_anti_roll):
     return SuspensionData(**vals)
 
 
+MAX_BUMP_STOP_FREE_PLAY = 0.2    # m: beyond this the stop would never act on a standard-gauge vehicle
+
+
+def _bump_stop(data):
+    name = "lateral_bump_stop"
+    t = _section(data, name)
+    play = require_in_range(f"{name}.free_play", _get(t, "free_play", name), 0.0, MAX_BUMP_STOP_FREE_PLAY, unit="m")
+    k1 = require_non_negative(f"{name}.stiffness", _get(t, "stiffness", name), "N/m")
+    k3 = require_non_negative(f"{name}.cubic_stiffness", _get(t, "cubic_stiffness", name), "N/m^3")
+    if k1 == 0.0 and k3 == 0.0:
+        raise InputError(f"{name}.stiffness and {name}.cubic_stiffness: at least one must be > 0 "
+                         "(a stop without stiffness does not stop)")
+    return BumpStopData(play, k1, k3)
+
+
 def parse_vehicle(data: dict) -> VehicleParameters:
     """Validate a parsed vehicle file; raise :class:`InputError` naming the first bad field."""
     meta = data.get("vehicle", {})
@@ -122,7 +179,8 @@ def parse_vehicle(data: dict) -> VehicleParameters:
         assumptions=tuple(str(a) for a in meta.get("assumptions", [])),
         carbody=_body(data, "carbody"), bogie=_body(data, "bogie"), wheelset=_body(data, "wheelset"),
         nominal_rolling_radius=r0, **g,
-        primary=_suspension(data, "primary", False), secondary=_suspension(data, "secondary", True))
+        primary=_suspension(data, "primary", False), secondary=_suspension(data, "secondary", True),
+        lateral_bump_stop=_bump_stop(data))
 
 
 def load_vehicle(path=None) -> VehicleParameters:
