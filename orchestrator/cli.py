@@ -7,7 +7,9 @@ Each subcommand is a module in :mod:`orchestrator.commands` that defines
 - ``run(args) -> int``: does the work and returns the exit code.
 
 Bad input raises :class:`vbi_common.InputError`; it becomes ``error: <message>`` on one line and
-exit code 2, never a traceback. A closed standard output (``demo | head -1``) ends the command
+exit code 2, never a traceback. A :class:`vbi_common.PlausibilityWarning` (valid but probably not
+meant: a PGA of 100 g, a resampling that removes most of the record, ...) is printed as
+``warning: <message>`` on one line and the command goes on. A closed standard output (``demo | head -1``) ends the command
 quietly with exit code 141 (128 + SIGPIPE, what the shell reports for other tools stopped that way).
 
 The help texts come from the command modules' docstrings: the first sentence of the first paragraph
@@ -21,8 +23,9 @@ import os
 import pkgutil
 import re
 import sys
+import warnings
 
-from vbi_common import InputError
+from vbi_common import InputError, PlausibilityWarning
 import orchestrator.commands as _commands
 
 
@@ -95,6 +98,21 @@ def _quiet_stdout():
 
 
 def main(argv=None, prog=None):
+    previous = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, PlausibilityWarning):
+            print(f"warning: {message}", file=sys.stderr if file is None else file)
+        else:
+            previous(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("default", PlausibilityWarning)    # once per message and place
+        warnings.showwarning = show
+        return _main(argv, prog)
+
+
+def _main(argv, prog):
     try:
         parser = build_parser(prog)
         args = parser.parse_args(argv)

@@ -71,16 +71,27 @@ class FmuInstance:
         if not self.path.is_file():
             raise InputError(f"FMU not found: {self.path}")
         self.name = instance_name or self.path.stem
-        self.model_description = read_model_description(str(self.path))
+        rebuild = "rebuild it with: python -m orchestrator build-fmus"
+        try:
+            self.model_description = read_model_description(str(self.path))
+        except Exception as exc:    # not a zip, no or malformed modelDescription.xml, ...
+            raise InputError(f"{self.path} is not a readable FMU ({type(exc).__name__}: {exc}); {rebuild}") from None
         if self.model_description.coSimulation is None:
             raise InputError(f"{self.path} is not a co-simulation FMU")
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         cs = self.model_description.coSimulation
         self.can_get_set_state = bool(cs.canGetAndSetFMUstate)
-        self._unzip_dir = extract(str(self.path))
+        try:
+            self._unzip_dir = extract(str(self.path))
+        except Exception as exc:
+            raise InputError(f"{self.path}: cannot unpack the FMU ({type(exc).__name__}: {exc}); {rebuild}") from None
         _EXTRACTED_DIRS.append(self._unzip_dir)
-        self._fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self._unzip_dir,
-                              modelIdentifier=cs.modelIdentifier, instanceName=self.name)
+        try:
+            self._fmu = FMU2Slave(guid=self.model_description.guid, unzipDirectory=self._unzip_dir,
+                                  modelIdentifier=cs.modelIdentifier, instanceName=self.name)
+        except Exception as exc:    # binary missing for this platform, or not loadable
+            raise InputError(f"{self.path}: cannot load the FMU's binary ({type(exc).__name__}: {exc}); "
+                             f"{rebuild}") from None
         self._fmu.instantiate(loggingOn=logging)
         self._component = self._fmu.component
         self._get_real = self._fmu._functions["fmi2GetReal"]

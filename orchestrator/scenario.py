@@ -8,21 +8,59 @@ a bad one raises :class:`vbi_common.InputError` naming it, e.g.
 ``scenario field bridge.span_length must be > 0 m, got -3``.
 
 Units are SI unless the field name says otherwise (``speed_kmh``, ``azimuth_deg``, ``pga_g``).
-Paths in a scenario file are relative to the file's folder.
+Paths in a scenario file are relative to the file's folder. Integer fields (``vehicle.count``,
+``output.every_n_steps``, ...) take integers; a float with an integral value (2.0) is taken as that
+integer, any other (2.5) is an error.
+
+``vehicle.fmu_parameters`` / ``bridge.fmu_parameters`` set further FMU start values by variable name,
+but not the ones the master sets from the scenario (:data:`MASTER_OWNED_FMU_PARAMETERS`: speed,
+contact mode, track geometry, friction, coupling step, ...): the error names the scenario field to
+use instead. The bridge FMU's integer parameters (``elements_per_span``, ...) must be integers.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from vbi_common import InputError, require_finite, require_in_range, require_non_negative, require_positive
+from vbi_common import (InputError, PlausibilityWarning, require_finite, require_in_range, require_non_negative,
+                        require_positive)
 from vbi_common.files import read_toml
 
 DEMO_SCENARIO_RESOURCE = "demo.toml"
+
+#: FMU start values the master sets from the scenario (orchestrator.master.vehicle_start_values /
+#: bridge_start_values), by FMU, with the scenario field that sets each: fmu_parameters may not set them.
+MASTER_OWNED_FMU_PARAMETERS = {
+    "vehicle": {
+        "speed": "vehicle.speed_kmh",
+        "contact_mode": "always 1 (coupled: the master solves the contact with the bridge and track)",
+        "curve_radius": "track.curve_radius",
+        "cant": "track.cant",
+        "friction_coefficient": "track.friction_coefficient",
+        "restitution_coefficient": "track.restitution_coefficient",
+        "coupling_step": "simulation.coupling_step",
+        "vehicle_file": "vehicle.parameter_file",
+    },
+    "bridge": {
+        "span_length": "bridge.span_length",
+        "n_spans": "bridge.span_count",
+        "curve_radius": "track.curve_radius",
+        "coupling_step": "simulation.coupling_step",
+    },
+}
+
+
+def _fmu_integer_parameters(fmu):
+    """Names of the FMU's Integer parameters (FMPy would truncate a float start value silently)."""
+    if fmu == "bridge":
+        from bridge_fmu.fmu_spec import INTEGER_PARAMETERS
+        return set(INTEGER_PARAMETERS)
+    return {"contact_mode"}
 
 
 @dataclass
@@ -150,15 +188,16 @@ def _validate(s: Scenario) -> None:
     require_positive(f("simulation", "duration"), sim.duration, "s")
     require_in_range(f("simulation", "coupling_step"), sim.coupling_step, 1e-6, 0.01, unit="s")
     require_in_range(f("simulation", "event_tolerance"), sim.event_tolerance, 1e-8, sim.coupling_step, unit="s")
-    _require_int(f("simulation", "max_event_bisections"), sim.max_event_bisections, 0, 30)
-    _require_int(f("simulation", "max_localised_events_per_step"), sim.max_localised_events_per_step, 0, 1000)
+    sim.max_event_bisections = _require_int(f("simulation", "max_event_bisections"), sim.max_event_bisections, 0, 30)
+    sim.max_localised_events_per_step = _require_int(f("simulation", "max_localised_events_per_step"),
+                                                     sim.max_localised_events_per_step, 0, 1000)
     if not isinstance(sim.closed_contact_recovery, bool):
         raise InputError(f"{f('simulation', 'closed_contact_recovery')} must be true or false, "
                          f"got {sim.closed_contact_recovery!r}")
 
     v = s.vehicle
-    _require_int(f("vehicle", "count"), v.count, 1, 4,
-                 note=" (4 wheelsets per car; the bridge FMU has 16 load points)")
+    v.count = _require_int(f("vehicle", "count"), v.count, 1, 4,
+                           note=" (4 wheelsets per car; the bridge FMU has 16 load points)")
     require_in_range(f("vehicle", "car_length"), v.car_length, 5.0, 60.0, unit="m")
     require_in_range(f("vehicle", "speed_kmh"), v.speed_kmh, 0.0, 500.0, low_inclusive=False, unit="km/h")
     if v.start_position is not None:
@@ -166,7 +205,7 @@ def _validate(s: Scenario) -> None:
     _require_str(f("vehicle", "parameter_file"), v.parameter_file)
     if v.parameter_file and not s.resolve_path(v.parameter_file).is_file():
         raise InputError(f"{f('vehicle', 'parameter_file')}: file not found: {s.resolve_path(v.parameter_file)}")
-    _require_table(f("vehicle", "fmu_parameters"), v.fmu_parameters)
+    v.fmu_parameters = _require_fmu_parameters(s, "vehicle", v.fmu_parameters)
 
     t = s.track
     if t.curve_radius != 0:
@@ -187,8 +226,8 @@ def _validate(s: Scenario) -> None:
     b = s.bridge
     require_positive(f("bridge", "span_length"), b.span_length, "m")
     require_in_range(f("bridge", "span_length"), b.span_length, 0.0, 200.0, low_inclusive=False, unit="m")
-    _require_int(f("bridge", "span_count"), b.span_count, 1, 1,
-                 note=" (the bridge FMU models one simply supported span)")
+    b.span_count = _require_int(f("bridge", "span_count"), b.span_count, 1, 1,
+                                note=" (the bridge FMU models one simply supported span)")
     require_non_negative(f("bridge", "position"), b.position, "m")
     if isinstance(b.entry_time, str):
         if b.entry_time != "strongest_shaking":
@@ -196,26 +235,53 @@ def _validate(s: Scenario) -> None:
                              f"got {b.entry_time!r}")
     else:
         require_non_negative(f("bridge", "entry_time"), b.entry_time, "s")
-    _require_table(f("bridge", "fmu_parameters"), b.fmu_parameters)
+    b.fmu_parameters = _require_fmu_parameters(s, "bridge", b.fmu_parameters)
 
     if not isinstance(s.ground_motion, dict):
         raise InputError(f"{f('ground_motion', '')[:-1]} must be a table")
     s.build_ground_motion()      # the ground-motion module checks its keys and files
 
     o = s.output
-    _require_int(f("output", "every_n_steps"), o.every_n_steps, 1, 10**6)
+    o.every_n_steps = _require_int(f("output", "every_n_steps"), o.every_n_steps, 1, 10**6)
     if not isinstance(o.plots, bool):
         raise InputError(f"{f('output', 'plots')} must be true or false, got {o.plots!r}")
 
 
 
-def _require_int(name, value, low, high, note=""):
-    if isinstance(value, bool) or not isinstance(value, int):
+def _as_int(name, value):
+    """``value`` as int: an int, or a float with an integral value (2.0); else InputError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{name} must be an integer, got {value!r}")
+    if isinstance(value, float):
+        if not (math.isfinite(value) and value.is_integer()):
+            raise InputError(f"{name} must be an integer, got {value!r}")
+        value = int(value)
+    return value
+
+
+def _require_int(name, value, low, high, note=""):
+    value = _as_int(name, value)
     if not low <= value <= high:
         rng = f"= {low}" if low == high else f"in [{low}, {high}]"
         raise InputError(f"{name} must be {rng}, got {value!r}{note}")
     return value
+
+
+def _require_fmu_parameters(s, fmu, values):
+    """Check ``[<fmu>.fmu_parameters]``: none the master sets, finite numbers, integers where the FMU
+    has an Integer parameter; returns the table with those as int."""
+    name = _field_name(fmu, "fmu_parameters")
+    owned = MASTER_OWNED_FMU_PARAMETERS[fmu]
+    for key in (values if isinstance(values, dict) else ()):
+        if key in owned:
+            where = owned[key]
+            if " " in where:
+                raise InputError(f"{name}.{key}: the master sets the {fmu} FMU's {key!r}: {where}")
+            raise InputError(f"{name}.{key}: the master sets the {fmu} FMU's {key!r} from the scenario; "
+                             f"set {where} instead")
+    _require_table(name, values)
+    integers = _fmu_integer_parameters(fmu)
+    return {key: _as_int(f"{name}.{key}", value) if key in integers else value for key, value in values.items()}
 
 
 def _require_str(name, value):
@@ -271,6 +337,48 @@ def _coerce(section, key, value, fld):
     if isinstance(default, float) and (isinstance(value, bool) or not isinstance(value, (int, float))):
         raise InputError(f"{_field_name(section, key)} must be a number, got {value!r}")
     return value
+
+
+def plausibility_warnings(scenario: Scenario, duration=None, ground_motion=None) -> list[str]:
+    """Warn (:class:`vbi_common.PlausibilityWarning`) about a valid scenario that is probably not what
+    was meant, and return the messages: a run longer than its earthquake record (the ground is still
+    after the record's end), a train that reaches the bridge after the strong shaking (the 5-95 % Arias
+    window of the horizontal components) or leaves it before the shaking starts. ``duration``: the
+    run's (default ``simulation.duration``); ``ground_motion``: the built record (default: built here)."""
+    from orchestrator.ground_motion.intensity import significant_duration
+
+    duration = scenario.simulation.duration if duration is None else float(duration)
+    gm = scenario.build_ground_motion() if ground_motion is None else ground_motion
+    if gm is None:
+        return []
+    messages = []
+    t0, t_end = float(gm.time_s[0]), float(gm.time_s[-1])
+    if duration > t_end + 1e-9:
+        messages.append(f"the run lasts {duration:g} s but the ground motion {gm.name} ends at t = {t_end:g} s: "
+                        f"no ground acceleration for the last {duration - t_end:g} s")
+    v, b = scenario.vehicle, scenario.bridge
+    if v.start_position is not None:
+        entry = (b.position - v.start_position) / v.speed
+    elif not isinstance(b.entry_time, str):
+        entry = float(b.entry_time)
+    else:
+        entry = None            # "strongest_shaking": on the bridge during the strongest shaking by construction
+    if entry is not None:
+        horizontal = (gm.acc_x ** 2 + gm.acc_y ** 2) ** 0.5
+        if float(horizontal.max()) > 0:
+            _, t5, t95 = significant_duration(horizontal, gm.dt_s)
+            t5, t95 = t0 + t5, t0 + t95
+            leave = entry + (b.length + v.count * v.car_length) / v.speed
+            window = f"5-95 % of the horizontal Arias intensity between t = {t5:.2f} and {t95:.2f} s"
+            if entry > t95:
+                messages.append(f"the train reaches the bridge at t = {entry:.2f} s, after the strong shaking "
+                                f"({window})")
+            elif leave < t5:
+                messages.append(f"the train has left the bridge by t = {leave:.2f} s, before the strong shaking "
+                                f"({window})")
+    for message in messages:
+        warnings.warn(message, PlausibilityWarning, stacklevel=2)
+    return messages
 
 
 def load_scenario(path) -> Scenario:

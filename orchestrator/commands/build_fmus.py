@@ -14,7 +14,10 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
+    from orchestrator.commands._paths import check_output_folder, file_errors
     from orchestrator.fmu_build import build_all
 
-    build_all(args.output_dir, only=args.only)
+    check_output_folder("--output-dir", args.output_dir)
+    with file_errors("--output-dir", args.output_dir):
+        build_all(args.output_dir, only=args.only)
     return 0

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from vbi_common import InputError, require_positive, require_finite
+from orchestrator.commands._paths import check_output_file, check_plot_file, file_errors
 
 NAME = "contact-geometry"
 
@@ -156,32 +157,59 @@ def _plot(path, y_mm, eq, title):
     plt.close(fig)
 
 
+def _geometry_or_error(args):
+    """build_geometry, with a failure of the contact search on the given profiles (e.g. scipy's
+    brentq without a sign change when the wheel never meets the rail with its flange) as an InputError."""
+    try:
+        return build_geometry(args)
+    except InputError:
+        raise
+    except (ValueError, ArithmeticError, IndexError) as exc:
+        profiles = f"wheel {args.wheel_profile or args.wheel!r} on rail {args.rail_profile or args.rail!r}"
+        raise InputError(f"no contact geometry for {profiles}: the contact search failed ({exc}); do the "
+                         "profiles make contact (a wheel with a flange, a rail head under it, "
+                         "matching units and orientation)?") from None
+
+
 def run(args):
     y_mm = y_values_mm(args.y_min, args.y_max, args.y_step)
     amplitude = require_positive("--amplitude", args.amplitude, "mm")
     if amplitude > 20:
         raise InputError(f"--amplitude must be <= 20 mm, got {amplitude:g}")
-    geo = build_geometry(args)
+    if args.output:
+        check_output_file("--output", args.output)
+    if args.plot:
+        check_plot_file("--plot", args.plot)
+    geo = _geometry_or_error(args)
     eq, rows = table_rows(geo, y_mm)
     if args.output:
         out = Path(args.output)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        with out.open("w", newline="") as f:
-            writer = csv.DictWriter(f, fieldnames=COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
+        with file_errors("--output", out):
+            out.parent.mkdir(parents=True, exist_ok=True)
+            with out.open("w", newline="") as f:
+                writer = csv.DictWriter(f, fieldnames=COLUMNS)
+                writer.writeheader()
+                writer.writerows(rows)
         print(f"wrote {len(rows)} rows to {out}")
     title = (f"{geo.wheel.name} on {geo.rail.name}, inclination {geo.rail_inclination:.4g}, gauge "
              f"{geo.gauge_m * 1e3:g} mm, back-to-back {geo.back_to_back_m * 1e3:g} mm, r0 {geo.nominal_radius_m:g} m")
     if args.plot:
-        _plot(args.plot, y_mm, eq, title)
+        with file_errors("--plot", args.plot):
+            _plot(args.plot, y_mm, eq, title)
         print(f"wrote plot to {args.plot}")
     print(title)
-    onset = geo.flange_contact_onset_m(-1)
+    try:
+        onset = geo.flange_contact_onset_m(-1)
+        climb = geo.flange_climb_lateral_m
+        lam = geo.equivalent_conicity(amplitude * 1e-3)
+        simple = geo.equivalent_conicity(amplitude * 1e-3, method="simple")
+    except InputError:
+        raise
+    except (ValueError, ArithmeticError, IndexError) as exc:
+        raise InputError(f"contact geometry of {geo.wheel.name} on {geo.rail.name}: the flange-onset / "
+                         f"conicity search failed ({exc})") from None
     print(f"flange contact onset (right wheel): y = {onset * 1e3:.2f} mm")
-    print(f"flange climb (tip over the rail crown): y = {geo.flange_climb_lateral_m * 1e3:.1f} mm")
-    lam = geo.equivalent_conicity(amplitude * 1e-3)
-    simple = geo.equivalent_conicity(amplitude * 1e-3, method="simple")
+    print(f"flange climb (tip over the rail crown): y = {climb * 1e3:.1f} mm")
     print(f"equivalent conicity at {amplitude:g} mm: {lam:.4f} (EN 15302 Klingel integration of Delta r; "
           f"Delta r/2y = {simple:.4f})")
     return 0

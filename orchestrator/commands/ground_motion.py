@@ -13,7 +13,8 @@ Processing order: baseline, filter, resample (--dt), scale, padding.
 """
 import json
 
-from vbi_common import InputError
+from vbi_common import InputError, require_finite, require_in_range, require_non_negative, require_positive
+from orchestrator.commands._paths import check_output_file, check_plot_file, file_errors
 from orchestrator.ground_motion import (identify_components, load_record_set, read_component,
                                         synthetic_ground_motion)
 from orchestrator.ground_motion.config import process
@@ -66,8 +67,40 @@ def add_arguments(parser):
     out.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
+def check_options(args):
+    """The numeric options, checked with their own names (the library's messages name its arguments)."""
+    require_finite("--azimuth", args.azimuth)
+    for option, value in (("--dt", args.dt), ("--highpass", args.highpass), ("--lowpass", args.lowpass)):
+        if value is not None:
+            require_positive(option, value, "s" if option == "--dt" else "Hz")
+    if args.scale_pga is not None:
+        require_non_negative("--scale-pga", args.scale_pga, "g")
+    if args.scale_factor is not None:
+        require_finite("--scale-factor", args.scale_factor)
+        if args.scale_pga is not None:
+            raise InputError("give --scale-pga or --scale-factor, not both")
+    require_non_negative("--pad-before", args.pad_before, "s")
+    require_non_negative("--pad-after", args.pad_after, "s")
+    if args.orientations:
+        for value in args.orientations:
+            require_finite("--orientations", value)
+    if args.synthetic:
+        duration = require_positive("--duration", args.duration, "s")
+        require_in_range("--peak-time", args.peak_time, 0.0, duration, low_inclusive=False, high_inclusive=False,
+                         unit=f"s (inside --duration {duration:g} s)")
+        for axis in "xyz":
+            require_in_range(f"--pga-{axis}", getattr(args, f"pga_{axis}"), 0.0, 3.0, unit="g")
+        if args.seed < 0:
+            raise InputError(f"--seed must be >= 0, got {args.seed}")
+    if args.export:
+        check_output_file("--export", args.export)
+    if args.plot:
+        check_plot_file("--plot", args.plot)
+
+
 def build_motion(args):
     """The processed GroundMotion the arguments describe."""
+    check_options(args)
     if args.synthetic:
         if args.files or args.vertical:
             raise InputError("give either --synthetic or component files, not both")
@@ -114,10 +147,12 @@ def run(args):
         "source": gm.source,
     }
     if args.export:
-        report["export"] = str(gm.to_fmpy_csv(args.export))
+        with file_errors("--export", args.export):
+            report["export"] = str(gm.to_fmpy_csv(args.export))
     if args.plot:
         from orchestrator.ground_motion.plots import plot_fig6
-        report["plot"] = str(plot_fig6(gm, args.plot))
+        with file_errors("--plot", args.plot):
+            report["plot"] = str(plot_fig6(gm, args.plot))
     if args.json:
         print(json.dumps(report, indent=2, default=str))
         return 0

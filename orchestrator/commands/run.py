@@ -32,12 +32,23 @@ def add_arguments(parser):
 
 
 def execute(scenario, args) -> int:
-    """Run ``scenario`` with the common options; print where the results are and the verdict."""
+    """Run ``scenario`` with the common options; print where the results are and the verdict.
+
+    Checked before any work: ``--duration`` (a finite time > 0), ``--output`` (a folder that can be
+    written); then the plausibility warnings of :func:`orchestrator.scenario.plausibility_warnings`.
+    A file-system error during the run (disk full, folder removed) ends it with a one-line error."""
     import sys
 
+    from orchestrator.commands._paths import check_output_folder, os_reason
     from orchestrator.fmu_driver import FmuError
     from orchestrator.master import run_scenario
+    from orchestrator.scenario import plausibility_warnings
+    from vbi_common import InputError, require_positive
 
+    if args.duration is not None:
+        require_positive("--duration", args.duration, "s")
+    check_output_folder("--output", args.output)
+    plausibility_warnings(scenario, args.duration)
     try:
         if args.mode == "coupled":
             outcome = run_scenario(scenario, args.output, duration=args.duration, fmu_dir=args.fmu_dir,
@@ -52,6 +63,9 @@ def execute(scenario, args) -> int:
     except FmuError as exc:
         print(f"error: the co-simulation stopped: {exc}; results so far are in {args.output}", file=sys.stderr)
         return 1
+    except OSError as exc:
+        raise InputError(f"the run stopped on a file-system error: {os_reason(exc)} (results folder "
+                         f"{args.output})") from None
     s = outcome.summary
     print(f"results in {args.output}: simulated {s['simulated_time_s']:.3f} s in {s['wall_time_s']:.1f} s "
           f"(real-time factor {s['real_time_factor']:.2f}), {s['events']} contact events")

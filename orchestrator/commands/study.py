@@ -33,14 +33,16 @@ def run(args) -> int:
 
     from orchestrator.study import load_study, read_table, run_study
     from orchestrator.study.analysis import analyse_study
-    from orchestrator.study.runner import RESULTS_CSV
+    from orchestrator.study.runner import RESULTS_CSV, check_scheduler_address
     from vbi_common import InputError
 
-    spec = load_study(args.study)
     if args.workers is not None and args.workers < 1:
         raise InputError(f"--workers must be >= 1, got {args.workers}")
     if args.workers is not None and args.scheduler:
         raise InputError("--workers is for the local cluster; with --scheduler the cluster has its own workers")
+    if args.scheduler is not None and not args.analyse_only:
+        check_scheduler_address(args.scheduler)      # before any work: malformed at once, unreachable in ~3 s
+    spec = load_study(args.study)
     output = args.output or Path("study-" + re.sub(r"[^A-Za-z0-9_.-]+", "_", spec.name))
     if args.analyse_only:
         table = output / RESULTS_CSV

@@ -1,7 +1,17 @@
-"""Build a ground motion from a scenario's dictionary (the master's entry point)."""
+"""Build a ground motion from a scenario's dictionary (the master's entry point).
+
+Plausibility (:class:`vbi_common.PlausibilityWarning`, the processing goes on): a processed
+component with a PGA beyond :data:`PLAUSIBLE_PGA_G`, and a resampling that removes more than
+:data:`RESAMPLING_MAX_ARIAS_LOSS` of the record's Arias intensity or :data:`RESAMPLING_MAX_PGA_LOSS`
+of its PGA (the new Nyquist frequency lies inside the record's content).
+"""
+import warnings
 from pathlib import Path
 
-from vbi_common import InputError
+import numpy as np
+
+from vbi_common import InputError, PlausibilityWarning
+from orchestrator.ground_motion.processing import G_MPS2
 from orchestrator.ground_motion.motion import GroundMotion, load_record_set
 from orchestrator.ground_motion.synthetic import synthetic_ground_motion
 
@@ -11,6 +21,11 @@ _SOURCE_KEYS = {
                 "vertical_orientation", "unit", "align"},
     "csv": {"file"},
 }
+PLAUSIBLE_PGA_G = 3.0
+"""A processed component above this PGA (g) draws a warning (the strongest records reach a few g)."""
+RESAMPLING_MAX_ARIAS_LOSS = 0.05
+RESAMPLING_MAX_PGA_LOSS = 0.10
+
 _PROCESSING_KEYS = {"baseline", "filter", "dt_s", "scale_pga_g", "scale_component", "scale_factor",
                     "pad_before_s", "pad_after_s", "name"}
 
@@ -79,7 +94,9 @@ def process(gm, cfg):
             raise InputError("ground_motion.filter must be a table with keys low_hz, high_hz, order")
         gm = gm.filtered(filt.get("low_hz"), filt.get("high_hz"), filt.get("order", 4))
     if cfg.get("dt_s") is not None:
+        before = gm
         gm = gm.resampled(cfg["dt_s"])
+        check_resampling(before, gm)
     if cfg.get("scale_factor") is not None and cfg.get("scale_pga_g") is not None:
         raise InputError("ground_motion: give scale_factor or scale_pga_g, not both")
     if cfg.get("scale_factor") is not None:
@@ -88,4 +105,44 @@ def process(gm, cfg):
         gm = gm.scaled_to_pga(cfg["scale_pga_g"], cfg.get("scale_component", "max"))
     if cfg.get("pad_before_s") or cfg.get("pad_after_s"):
         gm = gm.padded(cfg.get("pad_before_s", 0.0), cfg.get("pad_after_s", 0.0))
+    check_pga(gm)
     return gm
+
+
+def _content_frequency_hz(gm, fraction=0.99):
+    """Frequency below which ``fraction`` of the record's spectral energy (all three axes) lies."""
+    power = (np.abs(np.fft.rfft(gm.acceleration, axis=1)) ** 2).sum(axis=0)
+    freq = np.fft.rfftfreq(gm.n_samples, gm.dt_s)
+    cumulative = np.cumsum(power)
+    if cumulative[-1] <= 0:
+        return 0.0
+    return float(freq[min(np.searchsorted(cumulative, fraction * cumulative[-1]), freq.size - 1)])
+
+
+def check_resampling(before, after):
+    """Warn when resampling ``before`` to ``after`` removed much of the record (see the module)."""
+    energy_before = float(np.sum(before.acceleration ** 2) * before.dt_s)
+    if energy_before <= 0:
+        return
+    arias_loss = 1.0 - float(np.sum(after.acceleration ** 2) * after.dt_s) / energy_before
+    pga_before = float(np.max(np.abs(before.acceleration)))
+    pga_loss = 1.0 - float(np.max(np.abs(after.acceleration))) / pga_before
+    if arias_loss > RESAMPLING_MAX_ARIAS_LOSS or pga_loss > RESAMPLING_MAX_PGA_LOSS:
+        content = _content_frequency_hz(before)
+        hint = f"; a step of at most {0.5 / content:.3g} s keeps it" if content > 0 else ""
+        warnings.warn(
+            f"ground motion {before.name}: resampling from dt = {before.dt_s:g} s to {after.dt_s:g} s (Nyquist "
+            f"{0.5 / after.dt_s:.3g} Hz) removes {100 * max(arias_loss, 0):.0f} % of the Arias intensity and "
+            f"{100 * max(pga_loss, 0):.0f} % of the PGA: 99 % of the record's energy lies below {content:.3g} Hz"
+            + hint, PlausibilityWarning, stacklevel=3)
+
+
+def check_pga(gm):
+    """Warn when a component's PGA exceeds :data:`PLAUSIBLE_PGA_G`."""
+    pga = np.max(np.abs(gm.acceleration), axis=1) / G_MPS2
+    worst = int(np.argmax(pga))
+    if pga[worst] > PLAUSIBLE_PGA_G:
+        warnings.warn(
+            f"ground motion {gm.name}: PGA {pga[worst]:.3g} g on {'xyz'[worst]} after processing, beyond "
+            f"~{PLAUSIBLE_PGA_G:g} g (implausible for an earthquake): check the scaling (scale_pga_g / --scale-pga, "
+            "scale_factor / --scale-factor) and the record's unit", PlausibilityWarning, stacklevel=3)

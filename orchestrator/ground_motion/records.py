@@ -234,6 +234,8 @@ def read_two_column(path, unit, orientation=None, time_tolerance=1e-3):
 
 def read_component(path, unit=None, orientation=None):
     """Read one component: ``.AT2`` files by :func:`read_at2`, anything else as two columns in ``unit``."""
+    if not Path(path).exists():
+        raise InputError(f"{path}: ground-motion file not found")
     if Path(path).suffix.lower() == ".at2":
         rec = read_at2(path)
         if orientation is not None:

@@ -18,13 +18,18 @@ Run function (pluggable; default :func:`simulate`)::
     run_function(scenario, output_dir, duration_s, fmu_dir, deadline) -> (summary: dict, events: list)
 
 ``deadline``: :func:`time.monotonic` value after which the run should raise :class:`RunTimeout`.
+
+A scheduler address is checked before any work (:func:`check_scheduler_address`): a malformed one
+at once, an unreachable one by a TCP connection attempt of at most :data:`SCHEDULER_CONNECT_TIMEOUT_S`.
 """
 from __future__ import annotations
 
 import json
 import logging
 import os
+import re
 import shutil
+import socket
 import threading
 import time
 import traceback
@@ -35,6 +40,12 @@ from orchestrator.study.plan import PlannedRun, plan_runs, run_folder
 from orchestrator.study.spec import StudySpec
 from orchestrator.study.table import (STATUSES_DONE, ResultsTable, failure_row, outcome_row, read_row_file,
                                       table_columns, write_parquet, write_row_file)
+
+from vbi_common import InputError
+
+SCHEDULER_CONNECT_TIMEOUT_S = 3.0
+_ADDRESS = re.compile(r"(?:(?P<scheme>[A-Za-z][A-Za-z0-9+.-]*)://)?"
+                      r"(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>[0-9]{1,5})/?")
 
 RESULTS_CSV = "results.csv"
 PLAN_JSON = "plan.json"
@@ -137,6 +148,34 @@ def write_plan(spec: StudySpec, runs: list, path) -> None:
     Path(path).write_text(json.dumps(plan, indent=1, default=str))
 
 
+def check_scheduler_address(address, timeout_s=SCHEDULER_CONNECT_TIMEOUT_S, option="--scheduler"):
+    """(host, port) of a Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``, or ``HOST:PORT``);
+    InputError at once if it is malformed, within ``timeout_s`` if nothing accepts connections there."""
+    text = str(address).strip()
+    m = _ADDRESS.fullmatch(text)
+    if not m:
+        raise InputError(f"{option} {address!r}: not a scheduler address; expected tcp://HOST:PORT "
+                         "(e.g. tcp://127.0.0.1:8786)")
+    scheme = (m.group("scheme") or "tcp").lower()
+    if scheme not in ("tcp", "tls"):
+        raise InputError(f"{option} {address!r}: unsupported protocol {scheme}://; use tcp:// or tls://")
+    host, port = m.group("host").strip("[]"), int(m.group("port"))
+    if not 0 < port < 65536:
+        raise InputError(f"{option} {address!r}: port must lie in [1, 65535], got {port}")
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            pass
+    except socket.gaierror as exc:
+        raise InputError(f"{option} {address!r}: unknown host {host!r} ({exc.strerror})") from None
+    except TimeoutError:
+        raise InputError(f"{option} {address!r}: no answer within {timeout_s:g} s (is the scheduler running? "
+                         f"start one with: dask scheduler --port {port})") from None
+    except OSError as exc:
+        raise InputError(f"{option} {address!r}: cannot connect ({exc.strerror or exc}; is the scheduler "
+                         f"running? start one with: dask scheduler --port {port})") from None
+    return host, port
+
+
 def start_client(workers=None, scheduler=None):
     """(client, cluster or None): a client of ``scheduler`` (address) or of a new LocalCluster with
     ``workers`` single-threaded worker processes (default: one per core)."""
@@ -144,7 +183,12 @@ def start_client(workers=None, scheduler=None):
     from distributed import Client, LocalCluster
 
     if scheduler:
-        return Client(scheduler), None
+        check_scheduler_address(scheduler)
+        try:
+            return Client(scheduler, timeout=f"{max(10.0, SCHEDULER_CONNECT_TIMEOUT_S)}s"), None
+        except Exception as exc:        # something answers there, but not a Dask scheduler (or it went away)
+            raise InputError(f"--scheduler {scheduler!r}: no Dask scheduler answered there "
+                             f"({type(exc).__name__}: {str(exc)[:200]})") from None
     n = workers or os.cpu_count() or 1
     # worker-saturation 1: a worker holds only the run it is running, so a run that kills its worker
     # takes no queued run down with it

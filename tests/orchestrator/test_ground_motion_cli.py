@@ -88,7 +88,7 @@ def test_synthetic_text_output(tmp_path, capsys):
 @pytest.mark.parametrize("argv, message", [
     (["missing.AT2", "b.AT2", "c.AT2"], "missing.AT2: ground-motion file not found"),
     ([], "give three component files"),
-    (["--synthetic", "--duration", "-3"], "duration_s must be > 0"),
+    (["--synthetic", "--duration", "-3"], "--duration must be > 0"),
 ])
 def test_errors_are_one_line_with_exit_code_2(capsys, argv, message):
     code, _, err = run_cli(capsys, *argv)
