@@ -329,7 +329,11 @@ class VehicleModel:
         F_v is exactly F_v(0, 0) + Kv q + Cv q' + F_2(q'): the translational terms are linear in (q, q'),
         and with w = omega_f + theta~', H = H_0 + I theta' the gyroscopic -w x H has the quadratic part
         F_2 = -(theta~' x I theta') (Euler: -(Iz - Iy) r_y r_z, ... per body; theta~' omits the wheelset
-        spin, whose rate only adds to H). Equal to F_v(0, q') - F_v(0, 0) - Cv q' up to round-off."""
+        spin, whose rate only adds to H). Equal to F_v(0, q') - F_v(0, 0) - Cv q' up to round-off.
+        The complete explicit load is :meth:`nonlinear_remainder` (this plus the bump stops)."""
+        return self._rate_quadratic(v)
+
+    def _rate_quadratic(self, v):
         v = np.asarray(v, dtype=float)
         return self._quad_coef * v[self._quad_j1] * v[self._quad_j2]
 
@@ -362,7 +366,7 @@ class VehicleModel:
         """All explicit (state-dependent, non-linear) generalized forces: the rate-quadratic part of F_v
         (:meth:`frame_force_remainder`) plus the bump-stop forces. M q'' = f_static + F_G - K q - C q'
         + nonlinear_remainder(q, q') + B f_contact is the complete equation of motion."""
-        return self.frame_force_remainder(v) + self.bump_stop_forces(q)
+        return self._rate_quadratic(v) + self.bump_stop_forces(q)
 
     # ------------------------------------------------------------------ loads
     def _prepare_seismic(self):
