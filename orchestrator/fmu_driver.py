@@ -9,13 +9,15 @@ FMU state get/set (rollback) is exposed for event localisation.
 from __future__ import annotations
 
 import atexit
+import collections
 import ctypes
 import shutil
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, fmi2FMUstate, fmi2Real, fmi2ValueReference
+from fmpy.fmi2 import (FMU2Slave, calloc, free, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2FMUstate, fmi2Real, fmi2ValueReference)
 
 from vbi_common import InputError
 
@@ -64,7 +66,14 @@ class FmuInstance:
 
     ``start_values``: {variable name: value} set before initialisation (parameters and inputs);
     an unknown name raises InputError naming the FMU and listing near names.
+
+    The FMU's log messages are collected (the last :data:`LOG_KEPT`, in :attr:`log_messages`;
+    printed too with ``logging=True``): an FMU that rejects a parameter at initialisation (the
+    project's facades log ``invalid parameter: ...``) raises InputError with that message, and the
+    FmuError of a failed call carries the FMU's last error message.
     """
+
+    LOG_KEPT = 20
 
     def __init__(self, fmu_path, instance_name=None, start_values=None, start_time=0.0, logging=False):
         self.path = Path(fmu_path)
@@ -92,7 +101,14 @@ class FmuInstance:
         except Exception as exc:    # binary missing for this platform, or not loadable
             raise InputError(f"{self.path}: cannot load the FMU's binary ({type(exc).__name__}: {exc}); "
                              f"{rebuild}") from None
-        self._fmu.instantiate(loggingOn=logging)
+        self.log_messages = collections.deque(maxlen=self.LOG_KEPT)   # (status, category, message)
+        self._callbacks = self._make_callbacks(print_log=logging)
+        # loggingOn so that the FMU sends its messages (pythonfmu drops them otherwise); they are
+        # only collected unless ``logging``
+        try:
+            self._fmu.instantiate(callbacks=self._callbacks, loggingOn=True)
+        except Exception as exc:    # fmi2Instantiate returned NULL
+            raise FmuError(self.name, "fmi2Instantiate", _FMI2_ERROR, detail=self.last_error() or str(exc)) from None
         self._component = self._fmu.component
         self._get_real = self._fmu._functions["fmi2GetReal"]
         self._set_real = self._fmu._functions["fmi2SetReal"]
@@ -117,7 +133,36 @@ class FmuInstance:
             raise
         except Exception as exc:
             self.close()
-            raise FmuError(self.name, "initialisation", _FMI2_ERROR, detail=str(exc)) from exc
+            reason = self.last_error()
+            if reason.startswith("invalid parameter: "):
+                raise InputError(f"{self.name} FMU: {reason}") from None
+            raise FmuError(self.name, "initialisation", _FMI2_ERROR, detail=reason or str(exc)) from exc
+
+    def _make_callbacks(self, print_log):
+        messages = self.log_messages
+
+        def logger(component, instance_name, status, category, message):
+            text = message.decode("utf-8", errors="replace") if message else ""
+            messages.append((int(status), category.decode("utf-8", errors="replace") if category else "", text))
+            if print_log:
+                print(f"[{_STATUS_NAMES.get(status, status)}] {self.name}: {text}")
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        return callbacks
+
+    def last_error(self) -> str:
+        """The FMU's first Error/Fatal/Discard message since the last Warning-or-better one, or "":
+        the cause, before pythonfmu's own follow-up ("Fatal py exception encountered ...")."""
+        found = ""
+        for status, _, text in reversed(self.log_messages):
+            if status < _FMI2_DISCARD:
+                break
+            if text and not text.startswith("Fatal py exception encountered"):
+                found = text
+        return found
 
     # -- variables -------------------------------------------------------------------------------
     def has(self, name) -> bool:
@@ -194,7 +239,7 @@ class FmuInstance:
         status = self._do_step(self._component, self.time, step_size, 0)
         if status > _FMI2_WARNING:
             self._fatal |= status >= _FMI2_FATAL
-            raise FmuError(self.name, "fmi2DoStep", status, self.time)
+            raise FmuError(self.name, "fmi2DoStep", status, self.time, detail=self.last_error())
         self.time += step_size
 
     def get_state(self):

@@ -38,6 +38,7 @@ def execute(scenario, args) -> int:
     written); then the plausibility warnings of :func:`orchestrator.scenario.plausibility_warnings`.
     A file-system error during the run (disk full, folder removed) ends it with a one-line error."""
     import sys
+    import time
 
     from orchestrator.commands._paths import check_output_folder, os_reason
     from orchestrator.fmu_driver import FmuError
@@ -49,6 +50,7 @@ def execute(scenario, args) -> int:
         require_positive("--duration", args.duration, "s")
     check_output_folder("--output", args.output)
     plausibility_warnings(scenario, args.duration)
+    started = time.time()
     try:
         if args.mode == "coupled":
             outcome = run_scenario(scenario, args.output, duration=args.duration, fmu_dir=args.fmu_dir,
@@ -61,7 +63,10 @@ def execute(scenario, args) -> int:
             outcome = run_bridge_only(scenario, args.output, args.mode, duration=args.duration,
                                       fmu_dir=args.fmu_dir)
     except FmuError as exc:
-        print(f"error: the co-simulation stopped: {exc}; results so far are in {args.output}", file=sys.stderr)
+        summary = Path(args.output) / "summary.json"
+        wrote = summary.is_file() and summary.stat().st_mtime >= started - 1.0
+        where = f"results so far are in {args.output}" if wrote else f"no results were written to {args.output}"
+        print(f"error: the co-simulation stopped: {exc}; {where}", file=sys.stderr)
         return 1
     except OSError as exc:
         raise InputError(f"the run stopped on a file-system error: {os_reason(exc)} (results folder "

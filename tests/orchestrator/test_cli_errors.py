@@ -113,9 +113,19 @@ with ``error:`` and contains the expected text):
 | build-fmus-output-file | `build-fmus --output-dir afile` | `--output-dir afile: exists and is not a folder` |
 | build-fmus-unknown | `build-fmus --only nosuch --output-dir out` | `no FMU spec named nosuch` |
 
-Further faults with their own tests below: an FMU whose binary is missing (``cannot load the FMU's
-binary``), a scheduler that accepts connections but does not answer (``no answer within 3 s``, the
-wait bounded), something that answers but is no Dask scheduler (``no Dask scheduler answered there``).
+Further faults with their own tests below (exit 2, one ``error:`` line):
+
+| fault | expected message contains |
+|---|---|
+| an FMU whose binary is missing | `cannot load the FMU's binary` |
+| a scheduler address where nothing answers (dropped SYN; the wait is bounded by 3 s) | `no answer within 3 s` |
+| something answers at the address, but no Dask scheduler | `no Dask scheduler answered there` |
+| `[bridge.fmu_parameters] elements_per_span = 1`, refused by the FMU at initialisation | `bridge FMU: invalid parameter: elements_per_span must be an integer >= 2` |
+| disk full while the run writes (timeseries.csv on /dev/full) | `No space left on device` |
+
+Malformed command lines (an option's value of the wrong type, an unknown choice, option or command,
+too few values) are argparse's: the usage line, then one ``error:`` line naming the option, exit 2
+(``test_malformed_command_lines_are_argparse_errors``, 8 cases).
 
 Warnings (exit 0 or the run's own outcome; ``test_plausibility_warnings_*``): a PGA beyond ~3 g after
 scaling (``--scale-pga 100``, ``--scale-factor 1e40``), a resampling that removes the record
@@ -532,3 +542,54 @@ def test_integral_floats_are_taken_as_integers():
     assert s.output.every_n_steps == 3 and type(s.output.every_n_steps) is int
     assert s.bridge.fmu_parameters == {"elements_per_span": 8, "damping_ratio": 0.02}
     assert type(s.bridge.fmu_parameters["elements_per_span"]) is int
+
+
+# ----------------------------------------------------- faults that need the real FMUs (in a subprocess)
+def _cli_subprocess(args, cwd):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "orchestrator", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=300, env={**__import__("os").environ, "PYTHONPATH": str(REPO_ROOT)})
+
+
+def test_parameter_the_fmu_rejects_is_a_one_line_error(scratch, project_fmu_dir):
+    """The bridge FMU refuses elements_per_span = 1 at initialisation: its own message, exit 2, and
+    no claim that results were written."""
+    (scratch / "x.toml").write_text(_scenario("[bridge.fmu_parameters]\nelements_per_span = 1"))
+    proc = _cli_subprocess(["run", "x.toml", "--fmu-dir", str(project_fmu_dir), "--output", "out", "--no-progress"],
+                           scratch)
+    assert_one_line_error(proc.returncode, proc.stderr,
+                          ["bridge FMU: invalid parameter: elements_per_span must be an integer >= 2, got 1"])
+    assert not (scratch / "out").exists()
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+def test_disk_full_during_the_run_is_a_one_line_error(scratch, project_fmu_dir):
+    """timeseries.csv on /dev/full: every write fails with ENOSPC, as on a full disk."""
+    (scratch / "full").mkdir()
+    (scratch / "full" / "timeseries.csv").symlink_to("/dev/full")
+    proc = _cli_subprocess(["run", "s.toml", "--fmu-dir", str(project_fmu_dir), "--output", "full",
+                            "--no-progress"], scratch)
+    assert_one_line_error(proc.returncode, proc.stderr, ["No space left on device", "full"])
+
+
+ARGPARSE_CASES = [
+    (["run", "s.toml", "--duration", "abc"], "argument --duration: invalid float value: 'abc'"),
+    (["run", "s.toml", "--mode", "bogus"], "argument --mode: invalid choice: 'bogus'"),
+    (["demo", "--no-such-option"], "unrecognized arguments: --no-such-option"),
+    (["ground-motion", "--synthetic", "--align", "bogus"], "argument --align: invalid choice: 'bogus'"),
+    (["contact-geometry", "--y-min", "x"], "argument --y-min: invalid float value: 'x'"),
+    (["study", "s.toml", "--workers", "two"], "argument --workers: invalid int value: 'two'"),
+    (["report", ".", "--window", "1"], "argument --window: expected 2 arguments"),
+    (["no-such-command"], "invalid choice: 'no-such-command'"),
+]
+
+
+@pytest.mark.parametrize("argv, fragment", ARGPARSE_CASES, ids=[" ".join(a[:2]) + "-" + a[-1] for a, _ in ARGPARSE_CASES])
+def test_malformed_command_lines_are_argparse_errors(scratch, capsys, argv, fragment):
+    """Documented behaviour: argparse's usage line and one ``error:`` line naming the option, exit 2."""
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and "Traceback" not in err
+    assert err.startswith("usage: ") and fragment in err.splitlines()[-1], err
