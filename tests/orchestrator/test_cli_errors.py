@@ -399,7 +399,8 @@ def test_bad_input_exits_2_with_one_line(case, scratch, capsys, ground_motion_di
 
 
 def test_docstring_table_lists_every_case():
-    rows = [r for r in re.findall(r"^\| ([a-z0-9-]+) \|", __doc__, flags=re.M) if r != "id"]
+    table = __doc__.split("Further faults", 1)[0]
+    rows = [r for r in re.findall(r"^\| ([a-z0-9-]+) \|", table, flags=re.M) if r != "id"]
     assert rows == list(CASES)
     assert len(rows) >= 60
 
