@@ -46,6 +46,24 @@ class FmuError(RuntimeError):
                          + (f" ({detail})" if detail else ""))
 
 
+REBUILD = "rebuild it with: python -m orchestrator build-fmus"
+
+
+def check_fmu_file(path):
+    """The model description of the co-simulation FMU ``path``; InputError naming the file if it is
+    missing, not a zip, has no or a malformed ``modelDescription.xml``, or is no co-simulation FMU."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"FMU not found: {path}")
+    try:
+        description = read_model_description(str(path))
+    except Exception as exc:    # not a zip, no or malformed modelDescription.xml, ...
+        raise InputError(f"{path} is not a readable FMU ({type(exc).__name__}: {exc}); {REBUILD}") from None
+    if description.coSimulation is None:
+        raise InputError(f"{path} is not a co-simulation FMU")
+    return description
+
+
 class RealGroup:
     """Real variables of one FMU moved together: value references and a reusable value buffer.
 
@@ -80,13 +98,8 @@ class FmuInstance:
         if not self.path.is_file():
             raise InputError(f"FMU not found: {self.path}")
         self.name = instance_name or self.path.stem
-        rebuild = "rebuild it with: python -m orchestrator build-fmus"
-        try:
-            self.model_description = read_model_description(str(self.path))
-        except Exception as exc:    # not a zip, no or malformed modelDescription.xml, ...
-            raise InputError(f"{self.path} is not a readable FMU ({type(exc).__name__}: {exc}); {rebuild}") from None
-        if self.model_description.coSimulation is None:
-            raise InputError(f"{self.path} is not a co-simulation FMU")
+        rebuild = REBUILD
+        self.model_description = check_fmu_file(self.path)
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         cs = self.model_description.coSimulation
         self.can_get_set_state = bool(cs.canGetAndSetFMUstate)

@@ -31,6 +31,14 @@ def run(args) -> int:
     require_non_negative("--list", args.list)
     if args.window is not None and not args.window[1] > args.window[0]:
         raise InputError(f"--window T1 must be > T0, got {args.window[0]} {args.window[1]}")
-    result = report(args.run_dir, args.compare, args.window)
+    try:
+        result = report(args.run_dir, args.compare, args.window)
+    except InputError:
+        raise
+    except (ValueError, KeyError, IndexError, TypeError, OSError) as exc:
+        # a result file cut short or edited by hand (summary.json not JSON, a CSV without its columns)
+        folders = ", ".join(str(p) for p in [args.run_dir, *args.compare])
+        raise InputError(f"cannot read the run folder(s) {folders}: {type(exc).__name__}: {exc} "
+                         "(a result file is incomplete or not what `run`/`demo` write)") from None
     print(json.dumps(result, indent=1) if args.json else format_report(result, args.list, args.on_bridge))
     return 0

@@ -44,6 +44,15 @@ def run(args) -> int:
         check_scheduler_address(args.scheduler)      # before any work: malformed at once, unreachable in ~3 s
     spec = load_study(args.study)
     output = args.output or Path("study-" + re.sub(r"[^A-Za-z0-9_.-]+", "_", spec.name))
+    if not args.analyse_only:
+        from orchestrator.commands._paths import check_output_folder
+        from orchestrator.fmu_driver import check_fmu_file
+
+        check_output_folder("--output", output)
+        if args.fmu_dir is not None:     # the workers would each fail on a bad FMU: say so once, now
+            from orchestrator.master import locate_fmus
+            for path in locate_fmus(args.fmu_dir).values():
+                check_fmu_file(path)
     if args.analyse_only:
         table = output / RESULTS_CSV
         if not table.is_file():

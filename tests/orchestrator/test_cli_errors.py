@@ -106,8 +106,12 @@ with ``error:`` and contains the expected text):
 | study-workers-zero | `study tiny_grid.toml --workers 0` | `--workers must be >= 1` |
 | study-workers-and-scheduler | `--workers 2 --scheduler tcp://127.0.0.1:1` | `--workers is for the local cluster` |
 | study-file-missing | `study missing.toml` | `missing.toml` |
+| study-output-file | `study tiny_grid.toml --output afile` | `--output afile: exists and is not a folder` |
+| study-output-under-file | `study tiny_grid.toml --output afile/sub` | `afile is a file, not a folder` |
+| study-fmu-garbage | `study tiny_grid.toml --fmu-dir bad` (checked once, before the workers start) | `bad/vehicle.fmu is not a readable FMU` |
 | study-analyse-only-empty | `study tiny_grid.toml --analyse-only --output empty` | `--analyse-only: no results table` |
 | report-not-a-run | `report .` | `lacks summary.json` |
+| report-corrupt-summary | `report cut` (summary.json cut short: `{`) | `cannot read the run folder(s) cut: JSONDecodeError` |
 | report-window | `report . --window 5 1` | `--window T1 must be > T0` |
 | report-list-negative | `report . --list -1` | `--list must be >= 0` |
 | build-fmus-output-file | `build-fmus --output-dir afile` | `--output-dir afile: exists and is not a folder` |
@@ -331,9 +335,14 @@ CASES = {
     "study-workers-and-scheduler": (f"study {TINY_STUDY} --workers 2 --scheduler tcp://127.0.0.1:1",
                                     ["--workers is for the local cluster"], {}),
     "study-file-missing": ("study missing.toml", ["missing.toml"], {}),
+    "study-output-file": (f"study {TINY_STUDY} --output afile", ["--output afile: exists and is not a folder"], {}),
+    "study-output-under-file": (f"study {TINY_STUDY} --output afile/sub", ["afile is a file, not a folder"], {}),
+    "study-fmu-garbage": (f"study {TINY_STUDY} --fmu-dir bad --output st", ["bad/vehicle.fmu is not a readable FMU"], {}),
     "study-analyse-only-empty": (f"study {TINY_STUDY} --analyse-only --output empty",
                                  ["--analyse-only: no results table"], {}),
     "report-not-a-run": ("report .", ["lacks summary.json"], {}),
+    "report-corrupt-summary": ("report cut", ["cannot read the run folder(s) cut: JSONDecodeError"],
+                               {"cut/summary.json": "{", "cut/events.json": "[]", "cut/timeseries.csv": "time_s\n0\n"}),
     "report-window": ("report . --window 5 1", ["--window T1 must be > T0"], {}),
     "report-list-negative": ("report . --list -1", ["--list must be >= 0"], {}),
     "build-fmus-output-file": ("build-fmus --output-dir afile", ["--output-dir afile: exists and is not a folder"], {}),
@@ -389,13 +398,14 @@ def test_bad_input_exits_2_with_one_line(case, scratch, capsys, ground_motion_di
     if "/proc/" in argv and not Path("/proc/self").exists():
         pytest.skip("needs Linux /proc")
     for name, text in files.items():
+        (scratch / name).parent.mkdir(parents=True, exist_ok=True)
         (scratch / name).write_text(text)
     code, _, err = run_cli(capsys, _argv(argv, ground_motion_dir) + (["--no-progress"] if argv.split()[0] in
                                                                       ("run", "demo") else []))
     assert_one_line_error(code, err, fragments)
     # the checks ran before any work: nothing was left in the scratch folder but the inputs
     left = {p.name for p in scratch.iterdir()} - {"afile", "s.toml", "bad", "nomd", "flat.txt", "flat_rail.txt"}
-    assert left <= set(files), left
+    assert left <= {name.split("/")[0] for name in files}, left
 
 
 def test_docstring_table_lists_every_case():
