@@ -25,10 +25,17 @@ Equations (small rotations relative to the frames, exact frame kinematics):
   frame; the upper body's point is mapped into that frame with the exact relative frame transform
   (frames differ by Δs/R in heading). Preloads make the design position the static equilibrium on
   straight track, and the preload's moment arm about the rotated body gives the geometric
-  (gravity) stiffness.
+  (gravity) stiffness. The preload acts along the spring's line of action (from its end in the data's
+  spring plane to its other end on the bogie; see ``_preload_line_of_action``): each element's force
+  pair is collinear, so the suspension has no resultant force or moment of its own (the former
+  fixed-direction pair left a couple F0 x Delta that cancelled the swayed car body's weight moment in
+  the wheel loads). The data's stiffnesses are the loaded ones, so the spring length drops out.
+- Lateral bump stops car body - bogie (one per bogie, bogie centre, secondary plane): free play, then
+  the progressive law of the vehicle file; non-linear, hence explicit (:meth:`bump_stop_forces`).
 
 Everything linear in (q, q') is assembled into constant matrices (the curve has constant radius);
-the small remainder of F_v that is quadratic in the rates is evaluated explicitly.
+the non-linear rest is evaluated explicitly at the step start: :meth:`nonlinear_remainder` (q, q') =
+the part of F_v quadratic in the rates plus the bump-stop forces.
 """
 from __future__ import annotations
 
@@ -83,7 +90,7 @@ class SuspensionElement:
 
 
 class VehicleModel:
-    """Assembled linear(ised) vehicle model on a given track, plus the explicit quadratic remainder."""
+    """Assembled linear(ised) vehicle model on a given track, plus the explicit non-linear remainder."""
 
     def __init__(self, params: VehicleParameters, track: TrackFrames):
         self.params = params
@@ -226,11 +233,13 @@ class VehicleModel:
 
         and the elastic stiffness is the *loaded* one of the data, i.e. it contains the tilt term:
         K = K_el - |f|/L P (the lateral/longitudinal stiffness of an air spring or a coil spring is measured
-        under its working load). Summing the tilted preload and K_el Delta, the force through the plane
-        point is f - K Delta + w x f and the far-end body receives in addition the couple f x Delta (the
-        moment of the tilted pair about its own end point); every L-dependent term cancels (the
-        second-order moment of the far end's lever L about its rotated axis against the tilt |f| L |w x e|²/2),
-        so the spring length is not needed. The extra generalized force over the fixed-direction preload is
+        under its working load). Summing the tilted preload and K_el Delta, the upper body receives
+        f - K Delta + w x f through its plane point, the lower body the opposite, and the far-end body in
+        addition the couple f x Delta (the preload enters it at the remote end, L from the plane along the
+        tilted line). Every L-dependent term cancels (the lever L e of the remote end, rotated with its
+        body, against the tilt |f|/L P d), so no spring length is needed (none is in the public data);
+        which end lies in the data's plane is the one geometric assumption (vehicle file). The extra
+        generalized force over the fixed-direction preload is
 
             g = E^T skew(f) (Delta0 + G q) - G^T skew(f) E q     (E: far-end rotation in lower-frame axes)
 
