@@ -87,3 +87,65 @@ def test_stiffness_symmetric_and_design_position_equilibrium(crh380a, radius):
     if radius == 0.0:
         others = [i for i in range(N_DOF) if i // 6 < 3]
         assert np.abs(model.f_static[others]).max() < 1e-6 * crh380a.total_mass * 9.81
+
+
+def _finite_length_spring_forces(model, q, L):
+    """Exact (non-linear) generalized forces of all springs and preloads on straight track, each element
+    a spring of length L: preload |F0| along the line from its lower to its upper end (one end in the
+    spring plane, the other L away along the axis on the bogie, rotating with it), elastic force
+    (K + |F0|/L P) Delta at the plane points (K the loaded stiffness, P the transverse projector);
+    finite rotations exp(skew(theta)). Anti-roll bars excluded."""
+    import scipy.linalg
+    Q = q.reshape(N_BODIES, 6)
+    rot = [scipy.linalg.expm(np.array([[0, -t[2], t[1]], [t[2], 0, -t[0]], [-t[1], t[0], 0]])) for t in Q[:, 3:]]
+    cg = [np.array([model.arc_offset[b], 0.0, model.cg_height[b]]) + Q[b, :3] for b in range(N_BODIES)]
+    out = np.zeros((N_BODIES, 6))
+
+    def apply(b, point, force):
+        out[b, :3] += force
+        out[b, 3:] += np.cross(point - cg[b], force)
+
+    for el, F0 in zip(model.elements, model.preload):
+        u, lo = el.upper, el.lower
+        Pu, Pl = cg[u] + rot[u] @ el.p_upper, cg[lo] + rot[lo] @ el.p_lower
+        F = np.linalg.norm(F0)
+        e = -F0 / F
+        if el.far_end == lo:
+            T, B = Pu, cg[lo] + rot[lo] @ (el.p_lower - L * e)
+        else:
+            T, B = cg[u] + rot[u] @ (el.p_upper + L * e), Pl
+        n = (T - B) / np.linalg.norm(T - B)
+        apply(u, T, F * n)
+        apply(lo, B, -F * n)
+        K_el = np.diag(el.stiffness) + F / L * (np.eye(3) - np.outer(e, e))
+        f_el = K_el @ (Pu - Pl)
+        apply(u, Pu, -f_el)
+        apply(lo, Pl, f_el)
+    return out.reshape(-1)
+
+
+@pytest.mark.parametrize("L", [0.15, 0.5, 3.0])
+def test_linearised_suspension_is_the_finite_length_spring(crh380a, L):
+    """The model's suspension stiffness (springs, preload arms, line-of-action terms; anti-roll bars
+    subtracted) is the Jacobian of the exact finite-length spring forces at q = 0 for any spring length
+    (central differences, 1e-6 of the largest entry): the spring length drops out, as derived in
+    multibody._preload_line_of_action; the constant forces are the preloads (1e-9). Control: the old
+    fixed-direction preload differs by the line-of-action terms."""
+    model = VehicleModel(crh380a, TrackFrames(55.0, 0.0, 0.0))
+    K_bars = np.zeros((N_DOF, N_DOF))
+    for g in model._anti_roll_rows():
+        K_bars += crh380a.secondary.anti_roll_stiffness * np.outer(g, g)
+    K_model = model.K_suspension + model.K_geometric - K_bars
+    f0 = _finite_length_spring_forces(model, np.zeros(N_DOF), L)
+    assert np.abs(f0 - model.f_suspension0).max() < 1e-9 * np.abs(f0).max()
+    eps = 1e-6
+    J = np.empty((N_DOF, N_DOF))
+    for j in range(N_DOF):
+        dq = np.zeros(N_DOF)
+        dq[j] = eps
+        J[:, j] = (_finite_length_spring_forces(model, dq, L) - _finite_length_spring_forces(model, -dq, L)) / (2 * eps)
+    assert np.abs(-J - K_model).max() < 1e-6 * np.abs(K_model).max()
+    # control: without the line-of-action terms (the old fixed-direction preload) it is not
+    K_line = sum(model._preload_line_of_action(el, G, d0, R, F0)[0]
+                 for el, (G, d0, R), F0 in zip(model.elements, model._maps, model.preload))
+    assert np.abs(-J - (K_model - K_line)).max() > 1e-2 * np.abs(K_line).max()
