@@ -141,8 +141,8 @@ def check_pga(gm):
     """Warn when a component's PGA exceeds :data:`PLAUSIBLE_PGA_G`."""
     pga = np.max(np.abs(gm.acceleration), axis=1) / G_MPS2
     worst = int(np.argmax(pga))
-    if pga[worst] > PLAUSIBLE_PGA_G:
+    if pga[worst] > PLAUSIBLE_PGA_G * (1.0 + 1e-6):        # a record scaled to exactly 3 g passes
         warnings.warn(
-            f"ground motion {gm.name}: PGA {pga[worst]:.3g} g on {'xyz'[worst]} after processing, beyond "
+            f"ground motion {gm.name}: PGA {pga[worst]:.4g} g on {'xyz'[worst]} after processing, beyond "
             f"~{PLAUSIBLE_PGA_G:g} g (implausible for an earthquake): check the scaling (scale_pga_g / --scale-pga, "
             "scale_factor / --scale-factor) and the record's unit", PlausibilityWarning, stacklevel=3)
