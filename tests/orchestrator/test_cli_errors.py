@@ -126,6 +126,7 @@ Further faults with their own tests below (exit 2, one ``error:`` line):
 | something answers at the address, but no Dask scheduler | `no Dask scheduler answered there` |
 | `[bridge.fmu_parameters] elements_per_span = 1`, refused by the FMU at initialisation | `bridge FMU: invalid parameter: elements_per_span must be an integer >= 2` |
 | disk full while the run writes (timeseries.csv on /dev/full) | `No space left on device` |
+| an output folder without write permission (run, contact-geometry, ground-motion) | `cannot be created, folder ... is not writable` |
 
 Malformed command lines (an option's value of the wrong type, an unknown choice, option or command,
 too few values) are argparse's: the usage line, then one ``error:`` line naming the option, exit 2
@@ -604,3 +605,19 @@ def test_malformed_command_lines_are_argparse_errors(scratch, capsys, argv, frag
     err = capsys.readouterr().err
     assert exc.value.code == 2 and "Traceback" not in err
     assert err.startswith("usage: ") and fragment in err.splitlines()[-1], err
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["run", "s.toml", "--output", "ro/out", "--no-progress"], "--output ro/out: cannot be created, folder"),
+    (["contact-geometry", "--output", "ro/geo.csv"], "--output ro/geo.csv: cannot be created, folder"),
+    (["ground-motion", "--synthetic", "--plot", "ro/fig.png"], "--plot ro/fig.png: cannot be created, folder"),
+])
+def test_folder_without_write_permission(scratch, capsys, monkeypatch, argv, fragment):
+    """A folder the user may not write in (simulated: the tests may run as root, who may write anywhere)."""
+    import os
+    (scratch / "ro").mkdir()
+    real_access = os.access
+    monkeypatch.setattr(os, "access", lambda path, mode, **kw: False if Path(path).name == "ro"
+                        else real_access(path, mode, **kw))
+    code, _, err = run_cli(capsys, argv)
+    assert_one_line_error(code, err, [fragment, "is not writable"])
