@@ -59,6 +59,15 @@ __all__ = ["ContactStepSolver", "ContactStepResult", "SIDE_SIGN", "SEPARATED", "
            "TWO_POINT"]
 
 SIDE_SIGN = np.array([1.0, -1.0])          # index 0 left (+1), 1 right (-1)
+#: gamma of the gap correction of persistent contacts, gdot_end = -gamma g / h (both signs); 0.34 makes
+#: the correction's discrete recursion g_{n+1} = (1 - gamma/2) g_n - gamma/2 g_{n-1} decay fastest
+#: (spectral radius 0.41 per step)
+GAP_RECOVERY_RATE = 0.34
+#: a wheel without load counts as lifted off once its predicted gap exceeds this (m); loaded gaps stay
+#: within a fraction of a micrometre (tests/contact/test_gap_consistency.py), real flights rise ~0.1-1 mm
+LIFTOFF_GAP_M = 1e-5
+#: a newly loaded point approaching faster than this (m/s) is an impact: its impulse is reported as such
+IMPACT_SPEED_MPS = 1e-3
 SEPARATED, TREAD, FLANGE, TWO_POINT = 0, 1, 2, 3
 
 
@@ -91,6 +100,19 @@ class ContactStepResult:
     lcp_method: str
     lcp_fallback: bool
     geometry_clamped: np.ndarray            # (n_ws,) bool: (dy, roll) outside the geometry table
+    normal_gap_end_m: np.ndarray = None     # predicted at step end, g + h/2 (gdot_start + gdot_end)
+    impact_impulse_Ns: np.ndarray = None    # (n_ws, 2) normal impulse of the wheel's impacting points
+    step_s: float = 0.0                     # h of the step
+
+    @property
+    def loaded(self):
+        """(n_ws, 2, 2) bool: points that carried load (the next step's ``previously_loaded``)."""
+        return np.asarray(self.normal_force_N) > 0.0
+
+    @property
+    def impact(self):
+        """(n_ws, 2) bool: wheels with an impact in this step (their forces are impulse / h)."""
+        return np.asarray(self.impact_impulse_Ns) > 0.0
 
 
 class ContactStepSolver:
@@ -102,7 +124,8 @@ class ContactStepSolver:
 
     def __init__(self, geometry, friction_coefficient=0.3, restitution_coefficient=0.0, *,
                  E_Pa=2.1e11, nu=0.3, G_Pa=None, min_creep_speed_mps=1.0, creep_iterations=2,
-                 implicit_creep=True, lcp_fallback=True, penetration_recovery=0.1, max_sweeps=6):
+                 implicit_creep=True, lcp_fallback=True, penetration_recovery=GAP_RECOVERY_RATE, max_sweeps=6,
+                 liftoff_gap_m=LIFTOFF_GAP_M, impact_speed_mps=IMPACT_SPEED_MPS):
         if not hasattr(geometry, "query"):
             raise InputError("geometry must provide query(dy, droll) (contact.geometry.WheelsetGeometry)")
         self.geometry = geometry
@@ -120,11 +143,14 @@ class ContactStepSolver:
         self.lcp_fallback = bool(lcp_fallback)
         self.max_sweeps = int(require_in_range("max_sweeps", max_sweeps, 1, 50))
         self.penetration_recovery = require_in_range("penetration_recovery", penetration_recovery, 0.0, 1.0)
+        self.liftoff_gap_m = require_in_range("liftoff_gap_m", liftoff_gap_m, 0.0, 1e-3, unit="m")
+        self.impact_speed_mps = require_in_range("impact_speed_mps", impact_speed_mps, 0.0, 1.0, unit="m/s")
         self._kalker = KalkerTable(self.nu)
         self._params = np.array([self.nominal_radius_m, self.mu, self.restitution,
                                  compliance_sum(self.E_Pa, self.nu), self.G_Pa, self.min_creep_speed_mps,
                                  self.creep_iterations, self.implicit_creep, self.lcp_fallback,
-                                 self.penetration_recovery, self.max_sweeps], dtype=float)
+                                 self.penetration_recovery, self.max_sweeps, self.liftoff_gap_m,
+                                 self.impact_speed_mps], dtype=float)
 
     # ------------------------------------------------------------------ checks
     @staticmethod
@@ -134,10 +160,15 @@ class ContactStepSolver:
             raise InputError(f"{name} must have shape (n_wheelsets, 6) = ({n_ws}, 6), got {arr.shape}")
         return arr
 
-    def solve(self, rel_pos, rel_vel, free_rel_vel, mobility, speed_mps, h_s, previously_loaded=None):
-        """One step; see the module docstring for the equations and units. ``previously_loaded``
-        (n_ws, 2, 2) bool, optional: the candidate points that carried load in the caller's previous
-        step (persistent contacts, module docstring); None: none."""
+    def solve(self, rel_pos, rel_vel, free_rel_vel, mobility, speed_mps, h_s, previously_loaded=None,
+              previous_state=None):
+        """One step; see the module docstring for the equations and units.
+
+        ``previously_loaded`` (n_ws, 2, 2) bool: the candidate points that carried load in the caller's
+        previous step (persistent contacts: held on the rail by the position-level correction);
+        ``previous_state`` (n_ws, 2) int: the wheel states the previous step returned (lift-off
+        hysteresis). None: no point loaded / states from this step alone. A caller stepping in time
+        passes both from its previous result: :meth:`ContactStepResult.memory`."""
         rel_pos = np.ascontiguousarray(rel_pos, dtype=float)
         if rel_pos.ndim != 2 or rel_pos.shape[1] != 6:
             raise InputError(f"rel_pos must have shape (n_wheelsets, 6), got {rel_pos.shape}")
@@ -159,18 +190,34 @@ class ContactStepSolver:
                 raise InputError(f"previously_loaded must have shape (n_wheelsets, 2, 2) = ({n_ws}, 2, 2), "
                                  f"got {persist.shape}")
             persist = persist.ravel()
-
-        geo = self.geometry.query(rel_pos[:, 1], rel_pos[:, 3])
+        if previous_state is None:
+            prev_state = np.full(2 * n_ws, -1, dtype=np.int64)
+        else:
+            prev_state = np.ascontiguousarray(previous_state, dtype=np.int64)
+            if prev_state.shape != (n_ws, 2):
+                raise InputError(f"previous_state must have shape (n_wheelsets, 2) = ({n_ws}, 2), "
+                                 f"got {prev_state.shape}")
+            prev_state = prev_state.ravel()
+        if not (np.isfinite(rel_vel).all() and np.isfinite(free_rel_vel).all()):
+            mid = rel_pos                       # the kernel reports the non-finite input
+        else:
+            mid = rel_pos + (0.25 * h) * (rel_vel + free_rel_vel)
+        # one table query for the step start (gaps) and the predicted mid-step position (rows, frames)
+        geo = self.geometry.query(np.r_[rel_pos[:, 1], mid[:, 1]], np.r_[rel_pos[:, 3], mid[:, 3]])
         rolling_curvature = getattr(geo, "wheel_curvature_rolling_1pm", None)
+        slope_y = getattr(geo, "vertical_gap_slope_lateral", None)
+        if slope_y is None:
+            raise InputError("geometry.query must return vertical_gap_slope_lateral and vertical_gap_slope_roll_m "
+                             "(the gradient of the gap that the contact constraint uses)")
         fields = np.array((geo.vertical_gap_m, geo.contact_angle_rad, geo.rolling_radius_m,
                            geo.wheel_contact_lateral_m, geo.wheel_curvature_transverse_1pm,
                            geo.rail_curvature_transverse_1pm,
                            geo.rail_curvature_transverse_1pm if rolling_curvature is None
-                           else rolling_curvature), dtype=float)
+                           else rolling_curvature, slope_y, geo.vertical_gap_slope_roll_m), dtype=float)
         clamped = getattr(geo, "clamped", None)
-        out = _step(fields, rolling_curvature is not None, rel_pos, rel_vel, free_rel_vel, Y, float(V),
-                    float(h), persist, self._params, self._kalker.nodes, KALKER_S_NODES, *HERTZ_TABLE)
-        point, active, state, wheel_force, wheelset, residual, method, status = out
+        out = _step(fields, rolling_curvature is not None, rel_pos, mid, rel_vel, free_rel_vel, Y, float(V),
+                    float(h), persist, prev_state, self._params, self._kalker.nodes, KALKER_S_NODES, *HERTZ_TABLE)
+        point, active, state, wheel_force, wheelset, impact, residual, method, status = out
         if status:
             if status in _INPUT_ERRORS:
                 raise InputError(_INPUT_ERRORS[status].format(n=6 * n_ws, shape=Y.shape))
@@ -189,7 +236,8 @@ class ContactStepSolver:
             velocity_end=wheelset[:, 6:], lcp_residual=residual, lcp_method=METHOD_NAMES[method],
             lcp_fallback=method == _PGS,
             geometry_clamped=(np.zeros(n_ws, dtype=bool) if clamped is None
-                              else np.asarray(clamped, dtype=bool)))
+                              else np.asarray(clamped, dtype=bool)[:n_ws]),
+            normal_gap_end_m=point[..., _COL_GAP_END], impact_impulse_Ns=impact, step_s=float(h))
 
 
 _NON_FINITE_VEL, _NON_FINITE_FREE, _NON_FINITE_MOBILITY, _SINGULAR_CREEP = 100, 101, 102, 110
@@ -198,9 +246,10 @@ _INPUT_ERRORS = {_NON_FINITE_VEL: "rel_vel must be finite", _NON_FINITE_FREE: "f
                  _NON_FINITE_MOBILITY: "mobility must be a finite ({n}, {n}) matrix, got {shape}"}
 # columns of the per-point output of the kernel (the result arrays are views of it)
 (_COL_N, _COL_P, _COL_FT, _COL_TRACK, _COL_GAP, _COL_GDOT, _COL_DELTA, _COL_RADIUS, _COL_CREEP, _COL_A,
- _COL_B, _N_POINT_COLUMNS) = (0, 1, 2, 5, 8, 9, 10, 11, 12, 15, 16, 17)
+ _COL_B, _COL_GAP_END, _N_POINT_COLUMNS) = (0, 1, 2, 5, 8, 9, 10, 11, 12, 15, 16, 17, 18)
 # layout of the parameter vector handed to the kernel
-(_R0, _MU, _E, _KSUM, _G, _VMIN, _ITER, _IMPLICIT, _FALLBACK, _RECOVERY, _SWEEPS) = range(11)
+(_R0, _MU, _E, _KSUM, _G, _VMIN, _ITER, _IMPLICIT, _FALLBACK, _RECOVERY, _SWEEPS, _LIFTOFF_GAP,
+ _IMPACT_SPEED) = range(13)
 #: a persistent contact whose gap has opened beyond this (m) is treated as any other candidate
 _PERSIST_MAX_GAP_M = 1e-3
 
@@ -245,9 +294,11 @@ def _transpose_times(rows, blocks, x, n_dof):
 
 
 @kernel
-def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h, persist, params, kalker_nodes,
-          kalker_s_nodes, theta_grid, m_grid, n_grid):
-    """The contact step of the module docstring for candidate points c = 4 k + 2 side + point."""
+def _step(fields, has_rolling_curvature, rel_pos, mid_pos, rel_vel, free_rel_vel, Y, V, h, persist, prev_state,
+          params, kalker_nodes, kalker_s_nodes, theta_grid, m_grid, n_grid):
+    """The contact step of the module docstring for candidate points c = 4 k + 2 side + point. ``fields``
+    rows 0..n_ws-1 at the step start (gaps), n_ws..2 n_ws-1 at the predicted mid-step position (rows,
+    frames, curvatures)."""
     n_ws = rel_pos.shape[0]
     n_dof = 6 * n_ws
     n_c = 4 * n_ws
@@ -268,8 +319,13 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
                 if not np.isfinite(Y[i, j]):
                     status = _NON_FINITE_MOBILITY
     v_free = free_rel_vel.ravel()
+    f_gap = fields[0].ravel()
+    f_delta = fields[1].ravel()
+    f_radius = fields[2].ravel()
+    f_lateral = fields[3].ravel()
+    f_slope_y = fields[7].ravel()
+    f_slope_roll = fields[8].ravel()
     # --- geometry, kinematics, normal gaps and gap velocities of all candidates
-    vgap = fields[0].ravel()
     delta = np.empty(n_c)
     radius = np.empty(n_c)
     gap = np.empty(n_c)
@@ -281,28 +337,41 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
     gdot_free = np.zeros(n_c)
     active = np.zeros(n_c, dtype=np.bool_)
     valid = np.zeros(n_c, dtype=np.bool_)
+    pers = np.zeros(n_c, dtype=np.bool_)
     for c in range(n_c):
         k = c // 4
+        m = c + n_c                                   # the same candidate at the mid-step position
         side = 1.0 if (c // 2) % 2 == 0 else -1.0
-        d = fields[1].ravel()[c]
-        valid[c] = np.isfinite(vgap[c]) and np.isfinite(d)
+        valid[c] = (np.isfinite(f_gap[c]) and np.isfinite(f_delta[c]) and np.isfinite(f_gap[m])
+                    and np.isfinite(f_delta[m]))
         if valid[c]:
-            delta[c] = d
-            radius[c] = fields[2].ravel()[c]
-            lateral = fields[3].ravel()[c]
-            gap[c] = (vgap[c] + rel_pos[k, 2]) * np.cos(d)
+            delta[c] = f_delta[m]
+            radius[c] = f_radius[m]
+            lateral = f_lateral[m]
         else:
             delta[c] = 0.0
             radius[c] = r0
             lateral = side * 0.75
-            gap[c] = np.inf
-        point_kinematics(side, delta[c], radius[c], lateral, rel_pos[k, 3], rel_pos[k, 5], 1.0 / r0,
+        point_kinematics(side, delta[c], radius[c], lateral, mid_pos[k, 3], mid_pos[k, 5], 1.0 / r0,
                          frame[c], lever[c], jac[c], rolling[c])
+        # normal row = the exact gradient of the constraint g = cos(delta) (vertical_gap(y, roll) + z):
+        # cos(delta) of the mid-step point scales it (constant over the step), the slopes are those of
+        # the interpolated table at the mid-step position (midpoint rule: no O(h) work of the contact force)
+        cd = np.cos(delta[c])
+        jac[c, 3, :] = 0.0
+        if valid[c]:
+            jac[c, 3, 1] = cd * f_slope_y[m]
+            jac[c, 3, 2] = cd
+            jac[c, 3, 3] = cd * f_slope_roll[m]
+            gap[c] = (f_gap[c] + rel_pos[k, 2]) * cd
+        else:
+            jac[c, 3, 2] = 1.0
+            gap[c] = np.inf
         for j in range(6):
             gdot_pre[c] += jac[c, 3, j] * rel_vel[k, j]
             gdot_free[c] += jac[c, 3, j] * free_rel_vel[k, j]
-        active[c] = valid[c] and (gap[c] <= 0.0 or gap[c] + h * gdot_free[c] <= 0.0
-                                  or (persist[c] and gap[c] < _PERSIST_MAX_GAP_M))
+        pers[c] = valid[c] and persist[c] and gap[c] < _PERSIST_MAX_GAP_M
+        active[c] = valid[c] and (gap[c] <= 0.0 or gap[c] + h * gdot_free[c] <= 0.0 or pers[c])
 
     act = np.flatnonzero(active)
     n_a = act.size
@@ -319,11 +388,18 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
         for i in range(n_a):
             W[i] = jac[act[i], 3]
         G = _congruence(W, ws, Y) / h
-        b_pre = gdot_pre[act]
+        b_pre = gdot_pre[act].copy()
         recovery = np.empty(n_a)
-        for i in range(n_a):                          # persistent contacts: both signs of the gap
+        for i in range(n_a):
             g = gap[act[i]]
-            recovery[i] = params[_RECOVERY] * (g if (g < 0.0 or persist[act[i]]) else 0.0) / h
+            if pers[act[i]]:
+                # persistent contact: held on the rail at position level (gap of either sign brought
+                # to zero at rate gamma / h), no restitution (it is not an impact)
+                recovery[i] = params[_RECOVERY] * g / h
+                b_pre[i] = 0.0
+            else:
+                # newly closing: Newton's law -e gdot_pre; only a penetration is pushed out
+                recovery[i] = params[_RECOVERY] * min(g, 0.0) / h
         q = gdot_free[act] + recovery + e * b_pre
         z, w, residual, method, _, lcp_status = _lcp(G, q, q < 0.0, fallback)
         if lcp_status:
@@ -350,10 +426,10 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
             for l in range(n_l):
                 c = sel[l]
                 if has_rolling_curvature:
-                    A = 0.5 * fields[6].ravel()[c]
+                    A = 0.5 * fields[6].ravel()[c + n_c]
                 else:
                     A = 0.5 * (1.0 / radius[c] + 0.0)
-                B = 0.5 * (fields[4].ravel()[c] + fields[5].ravel()[c])
+                B = 0.5 * (fields[4].ravel()[c + n_c] + fields[5].ravel()[c + n_c])
                 a_m[c], b_m[c] = semi_axes(N[l], max(A, 1e-9), max(B, 1e-9), params[_KSUM], theta_grid,
                                            m_grid, n_grid)
                 kalker_matrix(a_m[c], b_m[c], params[_G], kalker_s_nodes, kalker_nodes, C, K[l])
@@ -459,21 +535,41 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
         for j in range(6):
             loads[6 * k + j] += (jac[c, 0, j] * f_t[c, 0] + jac[c, 1, j] * f_t[c, 1] + jac[c, 2, j] * f_t[c, 2]
                                  + jac[c, 3, j] * normal_force[c])
+        # normal force along the gradient row (the generalized load it exerts), creep along the frame
         for j in range(3):
-            force_track[c, j] = (f_t[c, 0] * frame[c, 0, j] + f_t[c, 1] * frame[c, 1, j]
-                                 + normal_force[c] * frame[c, 2, j])
+            force_track[c, j] = f_t[c, 0] * frame[c, 0, j] + f_t[c, 1] * frame[c, 1, j]
+        force_track[c, 1] += normal_force[c] * jac[c, 3, 1]
+        force_track[c, 2] += normal_force[c] * jac[c, 3, 2]
     v_end = v_free + Y @ loads
     gdot_end = np.zeros(n_c)
+    gap_end = np.empty(n_c)
     state = np.zeros(2 * n_ws, dtype=np.int64)
     wheel_force = np.zeros((2 * n_ws, 3))
+    impact = np.zeros(2 * n_ws)
     for c in range(n_c):
         k = c // 4
         for j in range(6):
             gdot_end[c] += jac[c, 3, j] * v_end[6 * k + j]
+        gap_end[c] = gap[c] + 0.5 * h * (gdot_pre[c] + gdot_end[c])
         wheel_force[c // 2] += force_track[c]
+        if impulse[c] > 0.0 and not pers[c] and gdot_pre[c] < -params[_IMPACT_SPEED]:
+            impact[c // 2] += impulse[c]
+    # wheel state: 1 tread, 2 flange, 3 both loaded; a wheel without load keeps its previous state while
+    # its predicted gap stays within the lift-off gap (a loaded contact whose force touches zero for a
+    # step has not left the rail) and is separated (0) beyond; a separated wheel is in contact again
+    # only once loaded (recontact = impact, localised by the caller's rollback)
     for wheel in range(2 * n_ws):
         tread, flange = normal_force[2 * wheel] > 0.0, normal_force[2 * wheel + 1] > 0.0
-        state[wheel] = 3 if tread and flange else (2 if flange else (1 if tread else 0))
+        if tread or flange:
+            state[wheel] = 3 if tread and flange else (2 if flange else 1)
+            continue
+        g_min = min(gap_end[2 * wheel], gap_end[2 * wheel + 1])
+        if g_min > params[_LIFTOFF_GAP] or prev_state[wheel] == 0:
+            state[wheel] = 0
+        elif prev_state[wheel] > 0:
+            state[wheel] = prev_state[wheel]
+        else:
+            state[wheel] = 2 if gap_end[2 * wheel + 1] < gap_end[2 * wheel] else 1
     point = np.empty((n_c, _N_POINT_COLUMNS))
     point[:, _COL_N] = normal_force
     point[:, _COL_P] = impulse
@@ -486,8 +582,10 @@ def _step(fields, has_rolling_curvature, rel_pos, rel_vel, free_rel_vel, Y, V, h
     point[:, _COL_CREEP:_COL_CREEP + 3] = creep
     point[:, _COL_A] = a_m
     point[:, _COL_B] = b_m
+    point[:, _COL_GAP_END] = gap_end
     wheelset = np.empty((n_ws, 12))
     wheelset[:, :6] = loads.reshape((n_ws, 6))
     wheelset[:, 6:] = v_end.reshape((n_ws, 6))
     return (point.reshape((n_ws, 2, 2, _N_POINT_COLUMNS)), active.reshape((n_ws, 2, 2)),
-            state.reshape((n_ws, 2)), wheel_force.reshape((n_ws, 2, 3)), wheelset, residual, method, status)
+            state.reshape((n_ws, 2)), wheel_force.reshape((n_ws, 2, 3)), wheelset, impact.reshape((n_ws, 2)),
+            residual, method, status)

@@ -39,6 +39,7 @@ N_WHEELS = 2 * N_WHEELSETS
 WHEELSET_DOFS = slice(6 * WHEELSET_BODIES[0], 6 * (WHEELSET_BODIES[-1] + 1))
 assert tuple(WHEELSET_BODIES) == tuple(range(WHEELSET_BODIES[0], WHEELSET_BODIES[-1] + 1))
 _WHEELSET_Y = np.array([dof(b, "y") for b in WHEELSET_BODIES])
+_MAX_STEPPERS = 48
 
 
 @dataclass
@@ -51,11 +52,14 @@ class WheelOutputs:
     gap: np.ndarray = field(default_factory=lambda: np.zeros(N_WHEELS))              # m
     state: np.ndarray = field(default_factory=lambda: np.ones(N_WHEELS, dtype=int))  # 0..3
     lcp_residual: float = 0.0
+    impact_impulse: np.ndarray = field(default_factory=lambda: np.zeros(N_WHEELS))   # N s, impacts of the step
+    loaded_points: np.ndarray = field(default_factory=lambda: np.zeros((N_WHEELSETS, 2, 2), dtype=bool))
 
     def copy(self):
         """Independent copy (explicit array copies: a deep copy at a fraction of copy.deepcopy's cost)."""
         return WheelOutputs(self.normal_force.copy(), self.lateral_force.copy(), self.vertical_force.copy(),
-                            self.contact_angle.copy(), self.gap.copy(), self.state.copy(), self.lcp_residual)
+                            self.contact_angle.copy(), self.gap.copy(), self.state.copy(), self.lcp_residual,
+                            self.impact_impulse.copy(), self.loaded_points.copy())
 
 
 @dataclass
@@ -84,7 +88,7 @@ class VehicleSimulator:
     def __init__(self, params: VehicleParameters | None = None, *, speed=83.33, curve_radius=10000.0,
                  cant=0.0, friction_coefficient=0.3, restitution_coefficient=0.0,
                  contact_mode=RIGID_TRACK, coupling_step=1e-3, max_internal_step=1e-3,
-                 geometry=None, start_time=0.0):
+                 geometry=None, start_time=0.0, event_tolerance=1e-4, centred_rolling_radius=0.0):
         self.params = params if params is not None else load_vehicle()
         speed = require_positive("speed", speed, "m/s")
         self.friction = require_non_negative("friction_coefficient", friction_coefficient)
@@ -97,7 +101,8 @@ class VehicleSimulator:
         self.track = TrackFrames(speed, curve_radius, cant)
         self.model = VehicleModel(self.params, self.track)
         self.max_internal_step = max_internal_step
-        self.project_positions = True
+        self.event_tolerance = require_in_range("event_tolerance", event_tolerance, 1e-8, max_internal_step, unit="s")
+        centred_rolling_radius = require_non_negative("centred_rolling_radius", centred_rolling_radius, "m")
         self._steppers = {}
         self._free_memo = (None, None, None)
         self._geometry = geometry
@@ -115,11 +120,16 @@ class VehicleSimulator:
         self.state.wheels.vertical_force[:] = self.static_wheel_load
         if self.contact_mode == RIGID_TRACK:
             self.contact_solver        # build the contact tables now: fail at initialisation, not mid-run
-            # roll without longitudinal creep from the start: the centred rolling radius of the profiles
-            # differs slightly from the nominal r0 of the spin V/r0
-            r_centred = float(np.mean(np.asarray(self.geometry.query(np.zeros(1), np.zeros(1)).rolling_radius_m)[0, :, 0]))
-            for b in WHEELSET_BODIES:
-                self.state.v[dof(b, "pitch")] = speed / r_centred - speed / self.params.nominal_rolling_radius
+        # roll without longitudinal creep from the start: the centred rolling radius of the profiles differs
+        # slightly from the nominal r0 of the spin V/r0. 0: rigid_track mode from the vehicle's own
+        # geometry, coupled mode r0 (no spin perturbation); the master passes its geometry's value, so
+        # that both contact modes start from the same state.
+        if centred_rolling_radius == 0.0:
+            centred_rolling_radius = (self.centred_rolling_radius() if self.contact_mode == RIGID_TRACK
+                                      else self.params.nominal_rolling_radius)
+        for b in WHEELSET_BODIES:
+            self.state.v[dof(b, "pitch")] = speed / centred_rolling_radius - speed / self.params.nominal_rolling_radius
+        self.last_events = []
 
     # ------------------------------------------------------------------ contact library
     @property
@@ -128,6 +138,10 @@ class VehicleSimulator:
             from contact.geometry import WheelsetGeometry
             self._geometry = WheelsetGeometry(nominal_radius_m=self.params.nominal_rolling_radius)
         return self._geometry
+
+    def centred_rolling_radius(self):
+        """Mean rolling radius (m) of the tread contacts of the centred wheelset (own geometry)."""
+        return centred_rolling_radius(self.geometry)
 
     @property
     def contact_solver(self):
@@ -138,10 +152,16 @@ class VehicleSimulator:
 
     # ------------------------------------------------------------------ integrator
     def stepper(self, h):
+        """The factorised integrator for step h (cached; event localisation asks for many sub-step lengths,
+        so the cache keeps the most recent ``_MAX_STEPPERS``)."""
         key = round(h, 15)
-        if key not in self._steppers:
-            self._steppers[key] = TrapezoidalStepper(self.model, h)
-        return self._steppers[key]
+        st = self._steppers.pop(key, None)
+        if st is None:
+            st = TrapezoidalStepper(self.model, h)
+            if len(self._steppers) >= _MAX_STEPPERS:
+                del self._steppers[next(iter(self._steppers))]
+        self._steppers[key] = st             # most recent last
+        return st
 
     def substeps(self, step):
         n = max(1, math.ceil(step / self.max_internal_step - 1e-9))
@@ -150,36 +170,48 @@ class VehicleSimulator:
 
     def do_step(self, step, wheelset_loads=None):
         """Advance by ``step`` seconds. ``wheelset_loads`` (4, 6) are the master's step-average loads
-        (coupled mode); in rigid-track mode the contact solver supplies them every sub-step."""
+        (coupled mode); in rigid-track mode the contact step of :mod:`contact.interface` supplies them,
+        stepped by :func:`contact.stepping.advance` (the co-simulation master's algorithm, rails fixed)
+        with every contact-state change localised to ``event_tolerance``."""
         step = require_positive("communication step", step, "s")
         n, h = self.substeps(step)
         s = self.state
         v_start = s.v.copy()
         t0 = s.time
-        st = self.stepper(h)
-        remainder, v_free = self._first_free_step(st)
-        for i in range(n):
-            if i > 0:
-                v_free = st.free_velocity(s.time, s.q, s.v, s.ground_acc, remainder)
-            if self.contact_mode == RIGID_TRACK:
-                loads, wheels, loaded = self._solve_rigid_track_contact(s, v_free, st, h)
-                s.wheels = wheels
-            else:
-                loads = np.zeros((N_WHEELSETS, 6)) if wheelset_loads is None else np.asarray(
-                    wheelset_loads, dtype=float).reshape(N_WHEELSETS, 6)
-            v1 = v_free + st.Y_full @ loads.reshape(-1)
-            s.q = s.q + 0.5 * h * (s.v + v1)
-            s.v = v1
-            s.time += h
-            s.wheelset_loads = loads
-            if self.contact_mode == RIGID_TRACK:
-                if self.project_positions:
-                    self._project_loaded_contacts(s, loaded)
-                self._end_of_step_gaps(s)
+        if self.contact_mode == RIGID_TRACK:
+            from contact.stepping import advance
+            system = RigidTrackSystem(self)
+            impulses = np.zeros(N_WHEELS)
+            events = []
+            for _ in range(n):
+                events += advance(system, h, self.event_tolerance)
+                impulses += system.impact_impulse
+            self.state.wheels.impact_impulse = impulses
+            self.last_events = events
+            s = self.state
+        else:
+            st = self.stepper(h)
+            remainder, v_free = self._first_free_step(st)
+            loads = np.zeros((N_WHEELSETS, 6)) if wheelset_loads is None else np.asarray(
+                wheelset_loads, dtype=float).reshape(N_WHEELSETS, 6)
+            for i in range(n):
+                if i > 0:
+                    v_free = st.free_velocity(s.time, s.q, s.v, s.ground_acc, remainder)
+                self._advance_smooth(st, v_free, loads)
         s.time = t0 + step
         s.acc = (s.v - v_start) / step
         self._update_derailment()
         return s
+
+    def _advance_smooth(self, st, v_free, loads):
+        """One trapezoidal step of length st.h with the contact loads (4, 6) held constant:
+        v1 = v_free + Y_full f, q1 = q0 + h/2 (v0 + v1)."""
+        s = self.state
+        v1 = v_free + st.Y_full @ loads.reshape(-1)
+        s.q = s.q + 0.5 * st.h * (s.v + v1)
+        s.v = v1
+        s.time += st.h
+        s.wheelset_loads = loads
 
     def _first_free_step(self, st):
         """(remainder, v_free) of the first sub-step of length st.h from the current state: the explicit
@@ -194,83 +226,12 @@ class VehicleSimulator:
                + np.asarray(s.ground_acc, dtype=float).tobytes())
         memo_key, remainder, v_free = self._free_memo
         if memo_key != key:
-            remainder = self.model.frame_force_remainder(s.v)
+            remainder = self.model.nonlinear_remainder(s.q, s.v)
             v_free = st.free_velocity(s.time, s.q, s.v, s.ground_acc, remainder)
             remainder.flags.writeable = False
             v_free.flags.writeable = False
             self._free_memo = (key, remainder, v_free)
         return remainder, v_free
-
-    def _solve_rigid_track_contact(self, s, v_free, st, h):
-        B = self.model.B
-        rel_pos = (B.T @ s.q).reshape(N_WHEELSETS, 6)
-        rel_vel = (B.T @ s.v).reshape(N_WHEELSETS, 6)
-        free_rel = (B.T @ v_free).reshape(N_WHEELSETS, 6)
-        res = self.contact_solver.solve(rel_pos, rel_vel, free_rel, st.mobility, self.track.speed, h)
-        loaded = np.asarray(res.normal_force_N) > 0.0
-        return np.asarray(res.wheelset_loads, dtype=float).reshape(N_WHEELSETS, 6), wheel_outputs(res), loaded
-
-    def _end_of_step_gaps(self, s):
-        """Gap output of the separated wheels at the end of the step (the contact result has the gaps at
-        its start): smallest normal gap (vertical_gap + z) cos(delta) of the two candidate points."""
-        w = s.wheels
-        free = w.normal_force == 0.0
-        if not free.any():
-            return
-        pos = self.wheelset_positions()
-        q = self.geometry.query(pos[:, 1], pos[:, 3])
-        g = (np.asarray(q.vertical_gap_m, dtype=float) + pos[:, 2, None, None]) * np.cos(
-            np.asarray(q.contact_angle_rad, dtype=float))
-        gap = np.maximum(np.min(g, axis=2), 0.0).reshape(-1)
-        w.gap = np.where(free, gap, 0.0)
-
-    def _project_loaded_contacts(self, s, loaded, iterations=2, max_correction=5e-4):
-        """Position projection of the Moreau-Jean step (post-stabilisation): the velocity-level impact law
-        keeps the normal gap velocity of a loaded contact at zero, but the gap itself drifts by O(h²) per
-        step (and an impact can stop a wheelset a fraction of h·v above the rail). Without correction a
-        wheelset ends up hovering micrometres above the rail, and the contact then opens for single steps
-        (spurious lift-off and impact). After each step, the wheelset rise z and roll are corrected so that
-        the candidate points that carried load have zero gap (Gauss-Newton on the geometry tables, 1 point:
-        z only; 2 or more: z and roll). Velocities are unchanged; corrections above ``max_correction`` (m)
-        are left to the impact law."""
-        if not loaded.any():
-            return
-        geo = self.geometry
-        iz = np.array([dof(b, "z") for b in WHEELSET_BODIES])
-        ir = np.array([dof(b, "roll") for b in WHEELSET_BODIES])
-        iy = np.array([dof(b, "y") for b in WHEELSET_BODIES])
-        n_pts = loaded.reshape(N_WHEELSETS, 4).sum(axis=1)
-        both_sides = loaded.any(axis=2).all(axis=1)
-        z0, r0 = s.q[iz].copy(), s.q[ir].copy()
-        z, roll = z0.copy(), r0.copy()
-        d = 1e-6
-        y = s.q[iy]
-        pair = both_sides & (n_pts == 2)           # one loaded point per side: 2 x 2 Newton step
-        for _ in range(iterations):
-            vg = np.asarray(geo.query(np.r_[y, y], np.r_[roll, roll + d]).vertical_gap_m, dtype=float)
-            g0 = vg[:N_WHEELSETS] + z[:, None, None]
-            dg_droll = (vg[N_WHEELSETS:] - vg[:N_WHEELSETS]) / d
-            for k in range(N_WHEELSETS):
-                m = loaded[k]
-                if n_pts[k] == 0:
-                    continue
-                res = g0[k][m]
-                if pair[k]:
-                    a, b = dg_droll[k][m]
-                    if abs(a - b) > 1e-9:
-                        d_roll = -(res[0] - res[1]) / (a - b)
-                        roll[k] += d_roll
-                        z[k] += -res[0] - a * d_roll
-                elif both_sides[k]:
-                    J = np.column_stack([np.ones(res.size), dg_droll[k][m]])
-                    step = np.linalg.lstsq(J, -res, rcond=None)[0]
-                    z[k] += step[0]
-                    roll[k] += step[1]
-                else:
-                    z[k] -= np.max(res)
-        ok = (np.abs(z - z0) < max_correction) & (np.abs(roll - r0) < max_correction) & (n_pts > 0)
-        s.q[iz[ok]] = z[ok]
-        s.q[ir[ok]] = roll[ok]
 
     def _update_derailment(self):
         m = float(np.abs(self.state.q[_WHEELSET_Y]).max())
@@ -383,21 +344,75 @@ class TrapezoidalStepper:
         return self._multi[n]
 
 
+def centred_rolling_radius(geometry):
+    """Mean rolling radius (m) of the two tread contacts of the centred, unrolled wheelset."""
+    r = np.asarray(geometry.query(np.zeros(1), np.zeros(1)).rolling_radius_m, dtype=float)
+    return float(np.mean(r[0, :, 0]))
+
+
 def wheel_outputs(result) -> WheelOutputs:
     """Map a ``contact.interface.ContactStepResult`` to per-wheel outputs (wheel = 2k-1 left, 2k right).
 
     Contact angle: of the point carrying the larger normal force, or of the closest point while the
-    wheel is separated. Gap: smallest normal gap of the two candidate points, 0 while loaded."""
+    wheel is separated. Gap: smallest predicted end-of-step normal gap of the two candidate points, 0
+    while the wheel is in contact (state > 0: loaded, or unloaded within the lift-off gap)."""
     N = np.asarray(result.normal_force_N, dtype=float)            # (n_ws, 2 sides, 2 points)
-    gap = np.asarray(result.normal_gap_m, dtype=float)
+    gap = np.asarray(result.normal_gap_end_m, dtype=float)
     angle = np.asarray(result.contact_angle_rad, dtype=float)
     loaded = N.sum(axis=2) > 0.0
     pick = np.where(loaded, np.argmax(N, axis=2), np.argmin(gap, axis=2))
     angle_w = np.take_along_axis(angle, pick[..., None], axis=2)[..., 0]
-    gap_w = np.where(loaded, 0.0, np.maximum(np.min(gap, axis=2), 0.0))
+    state = np.asarray(result.state, dtype=int)
+    gap_w = np.where(state > 0, 0.0, np.maximum(np.min(gap, axis=2), 0.0))
     return WheelOutputs(normal_force=N.sum(axis=2).reshape(-1),
                         lateral_force=np.asarray(result.Q_N, dtype=float).reshape(-1),
                         vertical_force=np.asarray(result.P_N, dtype=float).reshape(-1),
                         contact_angle=angle_w.reshape(-1), gap=gap_w.reshape(-1),
-                        state=np.asarray(result.state, dtype=int).reshape(-1),
-                        lcp_residual=float(result.lcp_residual))
+                        state=state.reshape(-1),
+                        lcp_residual=float(result.lcp_residual),
+                        impact_impulse=np.asarray(result.impact_impulse_Ns, dtype=float).reshape(-1),
+                        loaded_points=result.loaded.copy())
+
+
+class RigidTrackSystem:
+    """The vehicle on rails fixed to the (moving) ground as a :class:`contact.stepping.CoupledSystem`:
+    one step = the contact step on the wheelsets' own coordinates (the rails do not move relative to the
+    ground frame) with the exact free velocities and mobility for that step, then the trapezoidal update
+    with the contact loads. The co-simulation master does the same with the bridge's rails."""
+
+    def __init__(self, sim: VehicleSimulator):
+        self.sim = sim
+        self.impact_impulse = np.zeros(N_WHEELS)     # summed over the steps of one advance() call
+
+    @property
+    def time(self):
+        return self.sim.state.time
+
+    @property
+    def contact_state(self):
+        return self.sim.state.wheels.state
+
+    def step(self, dt):
+        sim = self.sim
+        st = sim.stepper(dt)
+        s = sim.state
+        _, v_free = sim._first_free_step(st)
+        w = sim.model.B.T
+        res = sim.contact_solver.solve((w @ s.q).reshape(N_WHEELSETS, 6), (w @ s.v).reshape(N_WHEELSETS, 6),
+                                       (w @ v_free).reshape(N_WHEELSETS, 6), st.mobility, sim.track.speed, dt,
+                                       previously_loaded=s.wheels.loaded_points,
+                                       previous_state=s.wheels.state.reshape(N_WHEELSETS, 2))
+        sim._advance_smooth(st, v_free, np.asarray(res.wheelset_loads, dtype=float).reshape(N_WHEELSETS, 6))
+        s.wheels = wheel_outputs(res)
+        self.impact_impulse += s.wheels.impact_impulse
+        return s.wheels.state
+
+    def snapshot(self):
+        return self.sim.state.copy(), self.impact_impulse.copy()
+
+    def restore(self, snap):
+        self.sim.state = snap[0].copy()
+        self.impact_impulse = snap[1].copy()
+
+    def release(self, snap):
+        pass

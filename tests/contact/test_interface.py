@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from contact.interface import ContactStepSolver, SEPARATED, TREAD, TWO_POINT
+from contact.interface import GAP_RECOVERY_RATE, LIFTOFF_GAP_M, ContactStepSolver, SEPARATED, TREAD, TWO_POINT
 from vbi_common import InputError
 
 R0, L0, CONICITY, FLANGE_ANGLE, CLEARANCE = 0.46, 0.75, 0.05, np.radians(70.0), 0.007
@@ -42,7 +42,9 @@ class ConeFlangeGeometry:
             wheel_contact_lateral_m=np.broadcast_to(s * lat - dy - radius * droll, shape),
             rail_contact_lateral_m=np.broadcast_to(s * lat, shape),
             wheel_curvature_transverse_1pm=np.zeros(shape),
-            rail_curvature_transverse_1pm=np.broadcast_to(np.array([1 / 0.3, 1 / 0.013]), shape))
+            rail_curvature_transverse_1pm=np.broadcast_to(np.array([1 / 0.3, 1 / 0.013]), shape),
+            vertical_gap_slope_lateral=np.broadcast_to(-s * tan, shape),
+            vertical_gap_slope_roll_m=np.broadcast_to(-s * tan * radius + s * lat, shape))
 
 
 @pytest.fixture(scope="module", params=["stand-in", "S1002/UIC60"])
@@ -59,11 +61,22 @@ def free_wheelset(n_ws=1):
     return np.kron(np.eye(n_ws), np.diag(H * m_inv)), m_inv
 
 
-def step(solver, q, v, f_ext, speed, n_ws=1):
+def step(solver, q, v, f_ext, speed, n_ws=1, previous=None):
+    """One contact step of free wheelsets; ``previous`` (the last result) passes the contact memory as a
+    caller stepping in time does (persistent contacts, lift-off hysteresis)."""
     Y, m_inv = free_wheelset(n_ws)
     v_free = v + H * f_ext * np.tile(m_inv, (n_ws, 1))
-    res = solver.solve(q, v, v_free, Y, speed, H)
+    memory = {} if previous is None else dict(previously_loaded=previous.loaded, previous_state=previous.state)
+    res = solver.solve(q, v, v_free, Y, speed, H, **memory)
     return res, res.velocity_end
+
+
+def resting_position(geometry):
+    """(1, 6) centred wheelset resting on the contact's own gap function (smallest tread gap zero)."""
+    q = np.zeros((1, 6))
+    g = geometry.query(np.zeros(1), np.zeros(1))
+    q[0, 2] = -np.min(np.asarray(g.vertical_gap_m)[0, :, 0])
+    return q
 
 
 def weight(axle_load=0.0):
@@ -75,10 +88,12 @@ def weight(axle_load=0.0):
 @pytest.mark.parametrize("speed", [0.0, 83.0])
 def test_resting_wheelset_carries_its_weight_exactly(speed, geometry):
     solver = ContactStepSolver(geometry, 0.3)
-    q, v = np.zeros((1, 6)), np.zeros((1, 6))
+    q, v = resting_position(geometry), np.zeros((1, 6))
+    q0 = q.copy()
     f = weight(1e5)
+    res = None
     for _ in range(50):
-        res, v = step(solver, q, v, f, speed)
+        res, v = step(solver, q, v, f, speed, previous=res)
         q = q + H * v
         # total vertical wheel force = weight + axle load each step (LCP exact; measured ~1e-15 rel.)
         assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-10)
@@ -89,24 +104,31 @@ def test_resting_wheelset_carries_its_weight_exactly(speed, geometry):
     if speed == 0.0:
         total = np.sum(res.normal_force_N * np.cos(res.contact_angle_rad))
         assert total == pytest.approx(-f[0, 2], rel=1e-12)
-    assert abs(q[0, 2]) < 1e-9 and np.all(res.normal_gap_velocity_end_mps[res.active] >= -1e-12)
+    assert abs(q[0, 2] - q0[0, 2]) < 1e-9 and np.all(res.normal_gap_velocity_end_mps[res.active] >= -1e-12)
 
 
 def test_lifted_wheelset_separates(geometry):
+    # no force from the first step; the wheel counts as lifted off (state 0) once its predicted gap
+    # exceeds the lift-off gap (10 um), i.e. after the step where (1/2) g t^2 passes it
     solver = ContactStepSolver(geometry, 0.3)
-    q, v = np.zeros((1, 6)), np.zeros((1, 6))
+    q, v = resting_position(geometry), np.zeros((1, 6))
+    z0 = q[0, 2]
     f = weight()
     f[0, 2] += 2.0 * MASS * GRAVITY                              # net upward load of m g
+    res = None
     for i in range(20):
-        res, v = step(solver, q, v, f, 50.0)
+        res, v = step(solver, q, v, f, 50.0, previous=res)
         q = q + H * v
-        assert np.all(res.normal_force_N == 0.0) and np.all(res.state == SEPARATED)
+        assert np.all(res.normal_force_N == 0.0)
+        lifted = res.normal_gap_end_m[0, :, 0] > LIFTOFF_GAP_M
+        assert np.all(res.state[0][lifted] == SEPARATED) and np.all(res.state[0][~lifted] == TREAD)
         if i > 0:
             assert np.all(res.normal_gap_m[0, :, 0] > 0.0)
+    assert np.all(res.state == SEPARATED)
     assert res.P_N.sum() == 0.0 and np.all(res.wheelset_loads == 0.0)
     # the gap opens as (1/2) g t^2 under the net upward acceleration g
     t = 20 * H
-    assert q[0, 2] == pytest.approx(0.5 * GRAVITY * t * t, rel=0.06)
+    assert q[0, 2] - z0 == pytest.approx(0.5 * GRAVITY * t * t, rel=0.06)
 
 
 @pytest.mark.parametrize("restitution", [0.0, 1.0])
@@ -166,30 +188,34 @@ def test_two_point_contact_when_pushed_into_the_flange():
     assert res.contact_force_track_N[0, 0, 1, 1] < 0.0
 
 
-def test_real_profiles_slide_into_two_point_contact():
+def test_real_profiles_slide_onto_the_flange_root():
     # S1002 on UIC60 1:40: a free wheelset under 80 kN axle load pushed left by 40 kN slides (friction
-    # 0.3 x 98 kN < 40 kN) until the left flange root stops it: two-point contact on the left wheel,
-    # the rails then carry both loads.
+    # 0.3 x 98 kN < 40 kN) until the left wheel's steep flange root stops it (Q/P = 0.41 needs a contact
+    # angle of the order of atan(0.41) = 0.39 rad less friction); the rails then carry both loads.
     geometry_module = pytest.importorskip("contact.geometry")
     geo = geometry_module.WheelsetGeometry()
     solver = ContactStepSolver(geo, 0.3)
-    q, v = np.zeros((1, 6)), np.zeros((1, 6))
+    q, v = resting_position(geo), np.zeros((1, 6))
     f = weight(8e4)
     f[0, 1] = 4e4
+    res = None
     for _ in range(150):
-        res, v = step(solver, q, v, f, 0.0)
+        res, v = step(solver, q, v, f, 0.0, previous=res)
         q = q + H * v
-    assert res.state[0, 0] == TWO_POINT and res.state[0, 1] == TREAD
-    # stopped near the geometry's flange-contact onset (rigid-equilibrium value ~6.2 mm; measured 6.15 mm
-    # under this load), far from flange climb
-    assert abs(q[0, 1] - geo.flange_contact_onset_m(+1)) < 1e-3 and q[0, 1] < geo.flange_climb_lateral_m
-    # measured: Q and P balance the loads to ~1e-15 relative; tread 60 kN, flange 15.5 kN (46.7 deg)
-    assert res.Q_N.sum() == pytest.approx(-f[0, 1], rel=1e-9)
-    assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-9)
-    assert res.contact_angle_rad[0, 0, 1] > 0.5 and res.contact_force_track_N[0, 0, 1, 1] < 0.0
-    # velocity-level drift on the curved profiles stays bounded (measured 6 um with recovery 0.1)
-    assert res.normal_gap_m[res.active].min() > -2e-5
-    assert np.all(np.isfinite(res.semi_axis_a_m)) and res.semi_axis_a_m[0, 0, 1] > 0.0
+    assert res.state[0, 0] in (TREAD, TWO_POINT) and res.state[0, 1] == TREAD
+    # stopped within 0.2 mm of the geometry's flange-contact onset (rigid-equilibrium value ~6.26 mm;
+    # measured 6.17 mm, flange 30 um clear, tread at 0.47 rad), far from flange climb
+    assert abs(q[0, 1] - geo.flange_contact_onset_m(+1)) < 2e-4 and q[0, 1] < geo.flange_climb_lateral_m
+    loaded = res.normal_force_N[0, 0] > 0
+    assert np.max(res.contact_angle_rad[0, 0][loaded]) > 0.4
+    # the rails carry the loads, up to the wheelset's residual creep (0.2 mm/s under the velocity-
+    # proportional creep law at standstill, measured 2e-5 relative) and the nm-level gap correction (3e-6)
+    assert res.Q_N.sum() == pytest.approx(-f[0, 1], rel=1e-4)
+    assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-5)
+    assert res.contact_force_track_N[0, 0, :, 1][loaded].min() < 0.0
+    # the loaded gaps are held on the rail at position level (measured: within 2 nm)
+    assert np.abs(res.normal_gap_m[res.normal_force_N > 0]).max() < 1e-7
+    assert np.all(np.isfinite(res.semi_axis_a_m))
 
 
 def spin_run(speed, implicit, steps=300):
@@ -282,6 +308,7 @@ def test_random_states_satisfy_the_contact_laws(seed, speed, restitution):
     # the normal velocities slightly (measured max 1.9e-7 m/s over 1800 random states; tolerance 1e-6)
     Wn_v = res.normal_gap_velocity_end_mps
     kin_pre = np.einsum("kspj,kj->ksp", normal_rows(q), v)
+    np.testing.assert_allclose(Wn_v, np.einsum("kspj,kj->ksp", normal_rows(q), res.velocity_end), atol=1e-12)
     w = Wn_v + restitution * kin_pre + solver.penetration_recovery * np.minimum(res.normal_gap_m, 0) / H
     scale = 1e-6
     assert np.all(w[res.active] >= -scale)
@@ -295,20 +322,25 @@ def test_random_states_satisfy_the_contact_laws(seed, speed, restitution):
 
 
 def normal_rows(q):
-    """Normal rows of the stand-in's candidate points at positions q (for the test above)."""
-    from contact.creep import contact_kinematics
-    g = ConeFlangeGeometry().query(q[:, 1], q[:, 3])
-    side = np.broadcast_to(np.array([1.0, -1.0])[:, None], (2, 2))
-    kin = contact_kinematics(side, g.contact_angle_rad, g.rolling_radius_m, g.wheel_contact_lateral_m,
-                             R0, q[:, 3, None, None], q[:, 5, None, None])
-    return kin.jacobian[..., 3, :]
+    """Normal rows of the stand-in's candidate points (for the test above): the gradient of its gap
+    cos(d) (vertical_gap(dy, droll) + dz), by central differences of its query (linear: exact)."""
+    geo, d = ConeFlangeGeometry(), 1e-6
+    g = geo.query(q[:, 1], q[:, 3])
+    cd = np.cos(np.asarray(g.contact_angle_rad))
+    rows = np.zeros(q.shape[:1] + (2, 2, 6))
+    for j, (dy, dr) in ((1, (d, 0.0)), (3, (0.0, d))):
+        up = np.asarray(geo.query(q[:, 1] + dy, q[:, 3] + dr).vertical_gap_m)
+        down = np.asarray(geo.query(q[:, 1] - dy, q[:, 3] - dr).vertical_gap_m)
+        rows[..., j] = cd * (up - down) / (2 * d)
+    rows[..., 2] = cd
+    return rows
 
 
 # --- drift correction of persistent contacts (``previously_loaded``): a wheelset left hovering above its
-# rails while loaded is let down geometrically, g_{n+1} = (1 - gamma) g_n (closed form for the rigid
+# rails while loaded is let down geometrically, g_{n+1} = (1 - gamma) g_n with gamma = 0.34 (closed form for the rigid
 # wheelset on the cone stand-in, whose gap is linear in z), instead of falling freely; a persistent
 # contact that separates gets no pull; without the flag nothing changes.
-GAMMA = 0.1                      # ContactStepSolver's default penetration_recovery
+GAMMA = GAP_RECOVERY_RATE        # ContactStepSolver's default penetration_recovery
 HOVER_M = 20e-6                  # > g h^2 = 9.8 um: not in the index set by the predicted gap alone
 TREADS = np.array([[[True, False], [True, False]]])
 
@@ -328,11 +360,11 @@ def test_a_hovering_loaded_wheelset_is_let_down_geometrically():
         assert np.all(res.state == TREAD)
         gap = res.normal_gap_m[0, :, 0]
         # loaded treads end the step approaching at exactly gamma g / h
-        np.testing.assert_allclose(res.normal_gap_velocity_end_mps[0, :, 0], -GAMMA * gap / H, rtol=1e-9)
+        np.testing.assert_allclose(res.normal_gap_velocity_end_mps[0, :, 0], -GAMMA * gap / H, rtol=1e-8)
         v = res.velocity_end
         q = q + H * v
         assert q[0, 2] == pytest.approx(HOVER_M * (1 - GAMMA) ** n, rel=1e-9)
-    assert gap[0] == pytest.approx(HOVER_M * 0.9 ** 39 * cos_tread, rel=1e-9)
+    assert gap[0] == pytest.approx(HOVER_M * (1 - GAMMA) ** 39 * cos_tread, rel=1e-9)
 
 
 def test_without_the_flag_the_hovering_wheelset_falls_freely():
@@ -351,7 +383,10 @@ def test_a_separating_persistent_contact_is_not_pulled():
     f[0, 2] = -2.0 * f[0, 2]                                # net upward load of m g
     q[0, 2] = 2e-6
     res = _solve(solver, q, v, f, TREADS)
-    assert np.all(res.normal_force_N == 0.0) and np.all(res.state == SEPARATED)
+    # no pull; lifted off (state 0) where the predicted gap has passed the lift-off gap (10 um)
+    assert np.all(res.normal_force_N == 0.0) and np.all(res.normal_gap_end_m[0, :, 0] > q[0, 2])
+    lifted = res.normal_gap_end_m[0, :, 0] > LIFTOFF_GAP_M
+    assert np.all(res.state[0][lifted] == SEPARATED) and np.all(res.state[0][~lifted] == TREAD)
 
 
 def test_previously_loaded_shape_is_checked():

@@ -2,7 +2,12 @@
 representative states. First recorded with the previous (vectorised numpy) implementation, commit
 35c0840; re-recorded once after the deliberate physics change of the normal-gap row (the wheelset's
 spin no longer moves the gap, contact.creep.point_kinematics: the flange state's normal forces moved by
-up to 4 %, the tread states by less).
+up to 4 %, the tread states by less), and re-recorded after the contact-trust change (issue 10): the
+normal row is the exact gradient of the C1 gap interpolant at the predicted mid-step position, the tread
+gap is smoothed over its contact-point jumps, and persistent contacts are held at position level. This
+file is a REGRESSION GUARD recorded from the code itself, not verification: the physics is checked
+against closed forms and energy in test_interface.py, test_impact.py, test_gap_consistency.py and
+tests/vehicle_fmu/test_energy_and_impact.py.
 
 States (S1002 / UIC60 1:40 unless noted): a vehicle of 4 wheelsets on its treads (one wheel flanging),
 a wheelset pushed into its flange, two-point contact, a lifted (rolled) wheel, a landing impact with
@@ -33,7 +38,8 @@ H, MASS, INERTIA, GRAVITY = 1e-3, 1813.0, np.array([1120.0, 112.0, 1120.0]), 9.8
 FLOAT_FIELDS = ("normal_force_N", "normal_impulse_Ns", "creep_force_x_N", "creep_force_y_N",
                 "spin_moment_Nm", "contact_force_track_N", "normal_gap_m", "normal_gap_velocity_end_mps",
                 "contact_angle_rad", "rolling_radius_m", "creepage_x", "creepage_y", "spin_creepage_1pm",
-                "semi_axis_a_m", "semi_axis_b_m", "Q_N", "P_N", "wheelset_loads", "velocity_end")
+                "semi_axis_a_m", "semi_axis_b_m", "Q_N", "P_N", "wheelset_loads", "velocity_end",
+                "normal_gap_end_m", "impact_impulse_Ns")
 EXACT_FIELDS = ("active", "state", "geometry_clamped", "lcp_method", "lcp_fallback")
 
 
@@ -53,7 +59,9 @@ class StandInGeometry:
             wheel_contact_lateral_m=np.broadcast_to(s * np.array([0.75, 0.715]) - dyb, shape),
             rail_contact_lateral_m=np.broadcast_to(s * np.array([0.75, 0.715]), shape),
             wheel_curvature_transverse_1pm=np.zeros(shape),
-            rail_curvature_transverse_1pm=np.broadcast_to(np.array([1 / 0.3, 1 / 0.013]), shape))
+            rail_curvature_transverse_1pm=np.broadcast_to(np.array([1 / 0.3, 1 / 0.013]), shape),
+            vertical_gap_slope_lateral=np.broadcast_to(-s * np.array([0.05, 2.75]), shape),
+            vertical_gap_slope_roll_m=np.zeros(shape))
 
 
 def free_mobility(n_ws):

@@ -81,26 +81,62 @@ def test_replay_after_state_copy_is_bit_identical(crh380a):
     assert np.array_equal(runs[0], runs[1])
 
 
+class _CoupledOnRigidRails:
+    """The coupled-mode vehicle driven as the master drives it on rails that do not move: announced v_free
+    and Y for the step, the contact step with the previous step's contact memory, loads set back as
+    inputs (a contact.stepping.CoupledSystem, so that contact events are localised the same way)."""
+
+    def __init__(self, vehicle, solver):
+        self.vehicle, self.solver, self.last = vehicle, solver, None
+        self.contact_state = vehicle.state.wheels.state.copy()
+
+    @property
+    def time(self):
+        return self.vehicle.state.time
+
+    def step(self, dt):
+        sim = self.vehicle
+        v_free, Y = sim.coupled_prediction(dt)
+        memory = (dict(previously_loaded=sim.state.wheels.loaded_points,
+                       previous_state=self.contact_state.reshape(4, 2)) if self.last is None
+                  else dict(previously_loaded=self.last.loaded, previous_state=self.last.state))
+        self.last = self.solver.solve(sim.wheelset_positions(), sim.wheelset_velocities(), v_free, Y,
+                                      sim.track.speed, dt, **memory)
+        sim.do_step(dt, self.last.wheelset_loads)
+        self.contact_state = self.last.state.reshape(-1).copy()
+        return self.contact_state
+
+    def snapshot(self):
+        return self.vehicle.state.copy(), self.last, self.contact_state.copy()
+
+    def restore(self, snap):
+        self.vehicle.state, self.last, self.contact_state = snap[0].copy(), snap[1], snap[2].copy()
+
+    def release(self, snap):
+        pass
+
+
 def test_coupled_interface_reproduces_rigid_track(crh380a, geometry_043):
     """The coupled-mode interface driven like the master with a rigid track (zero rail motion and
-    mobility): contact step solver fed with the announced v_free and Y, loads set back as inputs. Same
-    trajectory as the rigid_track mode (without its position projection, which needs the rail
-    positions) to 1e-12 m over 0.2 s with lateral shaking."""
+    mobility): the same contact step (contact.interface) and event localisation (contact.stepping.
+    advance) as the rigid_track mode, fed with the announced v_free and Y. Same trajectory as the
+    rigid_track mode to 1e-12 m over 0.3 s with lateral shaking (a flange contact attempted and rolled
+    back at 136 ms)."""
+    from contact.stepping import advance
     from vehicle_fmu.model import RIGID_TRACK
     kw = dict(curve_radius=10000.0, geometry=geometry_043)
     rigid = VehicleSimulator(crh380a, contact_mode=RIGID_TRACK, **kw)
-    rigid.project_positions = False
     coupled = VehicleSimulator(crh380a, contact_mode=COUPLED, **kw)
     coupled.state = rigid.state.copy()
-    solver = rigid.contact_solver
-    for i in range(200):
+    system = _CoupledOnRigidRails(coupled, rigid.contact_solver)
+    events = 0
+    for i in range(300):
         a = (0.0, 3.0 * np.sin(20.0 * i * 1e-3), 0.0)
         rigid.state.ground_acc[:] = a
         coupled.state.ground_acc[:] = a
         rigid.do_step(1e-3)
-        v_free, Y = coupled.coupled_prediction()
-        res = solver.solve(coupled.wheelset_positions(), coupled.wheelset_velocities(), v_free, Y, 83.33, 1e-3)
-        coupled.do_step(1e-3, res.wheelset_loads)
+        events += len(advance(system, 1e-3, rigid.event_tolerance))
+        assert np.array_equal(rigid.state.wheels.state, system.contact_state)
     assert np.max(np.abs(rigid.state.q - coupled.state.q)) < 1e-12
     assert np.max(np.abs(rigid.state.q[[19, 25]])) > 1e-6       # the wheelsets did move laterally
 

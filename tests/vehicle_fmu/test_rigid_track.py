@@ -74,13 +74,17 @@ def test_lifted_wheelset_impact(crh380a, geometry_043, restitution):
     sim = _sim(crh380a, geometry_043, curve_radius=0.0, restitution_coefficient=restitution)
     iz = dof(WHEELSET_BODIES[0], "z")
     sim.state.q[iz] = 0.003
-    landed_at, v_impact = None, 0.0
+    landed_at, v_impact, t_impact = None, 0.0, None
     vz, states, z = [], [], []
+    v_prev = 0.0
     for i in range(150):
         v_before = sim.state.v[iz]
+        if landed_at is None:
+            a_last, v_prev = (v_before - v_prev) / 1e-3, v_before
         sim.do_step(1e-3)
         if landed_at is None and np.all(sim.state.wheels.state[:2] > 0):
             landed_at, v_impact = i, v_before
+            t_impact = min(e.time for e in sim.last_events)     # localised recontact (+-50 us)
         if landed_at is not None:
             vz.append(sim.state.v[iz])
             states.append(sim.state.wheels.state[:2].copy())
@@ -95,10 +99,19 @@ def test_lifted_wheelset_impact(crh380a, geometry_043, restitution):
     vz, states, z = np.array(vz), np.array(states), np.array(z)
     if restitution == 0.0:
         assert np.max(vz) < 1e-9
-        assert np.all(np.abs(vz[10:]) < 1e-6) and np.all(states[10:] > 0)
-        assert np.max(np.abs(z[10:])) < 1e-6
+        assert np.all(np.abs(vz[20:]) < 1e-6) and np.all(states > 0)
+        # on the rail: the rise of the contact's own gap function at this position (the tread gap is
+        # smoothed over the contact-point jump next to y = 0: a few um above the exact rise)
+        assert np.max(np.abs(z[20:] - z[-1])) < 1e-7 and abs(z[-1]) < 5e-6
     else:
-        assert vz[0] == pytest.approx(-restitution * v_impact, rel=0.05)
+        # Newton's law at the localised impact time: the approach velocity extrapolated from the last
+        # free step to the impact (v_imp = v_before + a (t_imp - t_step)), reversed times e, then
+        # decelerated again for the rest of the step; within 1 % (measured 0.2 %)
+        t_step = landed_at * 1e-3
+        v_imp = v_impact + a_last * (t_impact - t_step)
+        expected = -restitution * v_imp + a_last * (t_step + 1e-3 - t_impact)
+        assert vz[0] == pytest.approx(expected, rel=0.01)
+        assert vz[0] > restitution * -v_impact * 1.05          # control: faster than e v at the step start
 
 
 def _cone_on_crown_geometry(r0):
@@ -132,7 +145,10 @@ def test_kinematic_hunting_wavelength_klingel(crh380a):
     V = 5.0
     sim = _sim(soft, geometry, speed=V, curve_radius=0.0)
     iy = dof(WHEELSET_BODIES[0], "y")
+    eq = geometry.equilibrium_table(np.array([0.003]))          # released on its rails
     sim.state.q[iy] = 0.003
+    sim.state.q[dof(WHEELSET_BODIES[0], "roll")] = eq.roll_rad[0]
+    sim.state.q[dof(WHEELSET_BODIES[0], "z")] = eq.rise_m[0]
     ys = []
     for _ in range(4200):
         sim.do_step(1e-3)
@@ -149,4 +165,5 @@ def test_kinematic_hunting_wavelength_klingel(crh380a):
     conicity = geometry.equivalent_conicity(amplitude_m=0.003)
     klingel = 2 * math.pi * math.sqrt(r0 * e / conicity)
     assert wavelength == pytest.approx(klingel, rel=0.03), (wavelength, klingel)
-    assert 0.9 < 0.5 * (ys.max() - ys.min()) / 0.003 <= 1.0     # kinematic: hardly damped
+    # kinematic: hardly damped, and the unrestrained wheelset is weakly unstable (Wickens): measured +0.2 %
+    assert 0.9 < 0.5 * (ys.max() - ys.min()) / 0.003 <= 1.02
