@@ -105,7 +105,7 @@ def cases(geo):
     # lifted: rolled so that the left wheel is off its rail, right wheel loaded
     q = resting(geo, [0.0])
     q[0, 3] = 3e-3
-    q[0, 2] -= 0.75 * 3e-3 - 1e-6
+    q[0, 2] += 0.75 * 3e-3 - 1e-6           # the right tread pressed in by ~1 um (was -=: 4.5 mm deep)
     f = np.array([[0.0, 0.0, -(MASS * GRAVITY + 4e4), 0.0, 0.0, 0.0]])
     out["lifted"] = ({}, geo, (q, np.zeros((1, 6)), H * f * m1, Y1, 83.0, H))
     # impact: landing at 0.3 m/s from 0.1 mm, restitution 0.5, spinning (creep saturated: cap sweeps)
