@@ -524,7 +524,7 @@ class _Core:
         if GAP_SMOOTHING_DY_M > 0.0 and GAP_SMOOTHING_DROLL_RAD > 0.0:
             S_u = _gaussian_matrix(self.dy_grid, GAP_SMOOTHING_DY_M)
             S_p = _gaussian_matrix(self.droll_grid, GAP_SMOOTHING_DROLL_RAD)
-            raw = g[..., 0]
+            raw = g[..., 0].copy()
             # only on the running tread (contact angle below ~5 deg, blended out by 8.6 deg): the steep
             # flange-root part of the tread candidate keeps its exact shape (flange contact onset)
             lo, hi = GAP_SMOOTHING_ANGLES_RAD
@@ -532,6 +532,10 @@ class _Core:
             mask = np.clip(S_u @ mask @ S_p.T, 0.0, 1.0)
             for a in (g, g_u, g_p):
                 a[..., 0] = a[..., 0] + mask * (S_u @ a[..., 0] @ S_p.T - a[..., 0])
+            # keep the centred, unrolled wheelset exactly on its rails (the smoothing lowers the tread gap
+            # there by ~2 um: a constant shift of the tread candidate puts it back)
+            i0, j0 = int(np.argmin(np.abs(self.dy_grid))), int(np.argmin(np.abs(self.droll_grid)))
+            g[..., 0] += raw[i0, j0] - g[i0, j0, 0]
         g_up = np.gradient(g_u, self.droll_grid, axis=1)
         out = np.stack([g, g_u, g_p, g_up], axis=-1)            # (n_dy, n_droll, 2, 4)
         return np.ascontiguousarray(out.reshape(-1, 2, 4))

@@ -52,6 +52,7 @@ import numpy as np
 import scipy.linalg
 
 from orchestrator.coupling import CoupledSystem, advance, scaled_interface
+from orchestrator.flights import FlightRecorder, partner_wheel
 from orchestrator.fmu_driver import FmuInstance
 from orchestrator.results import RunResults
 from orchestrator.scenario import Scenario
@@ -68,7 +69,7 @@ WHEELSET_LOADS = ("wheelset_force_x", "wheelset_force_y", "wheelset_force_z", "w
 CARBODY_OUTPUTS = ("carbody_acc_y", "carbody_acc_z", "carbody_disp_y", "carbody_disp_z", "carbody_roll")
 MIDSPAN_OUTPUTS = ("midspan_disp_y", "midspan_disp_z", "midspan_acc_y", "midspan_acc_z")
 WHEEL_COLUMNS = ("wheel_normal_force", "wheel_lateral_force", "wheel_vertical_force", "derailment_factor",
-                 "offload_factor", "wheel_rail_gap", "contact_angle", "contact_state")
+                 "offload_factor", "wheel_rail_gap", "contact_angle", "contact_state", "wheel_impact_impulse")
 PLOT_ROLES = {
     "car_body_acc_y": "carbody_acc_y", "car_body_acc_z": "carbody_acc_z", "car_body_y": "carbody_disp_y",
     "car_body_roll": "carbody_roll", "normal_force_wheel1": "wheel_normal_force[1]",
@@ -213,6 +214,60 @@ class Timing:
                 "rollbacks": self.rollbacks}
 
 
+class StepSums:
+    """Impulses of one coupling step summed over its sub-steps (event localisation), per wheel: all of
+    them, and those of the wheel's impact sub-steps (:attr:`contact.interface.ContactStepResult.impact`)
+    with their duration. The row's forces are step averages (impulse / h); the running-safety indices
+    take the forces outside the impact sub-steps, (sum - impact) / (h - t_impact), so that they do not
+    scale with 1/h; the impact itself is reported as its impulse (N s)."""
+
+    def __init__(self, n_wheels):
+        self.n = n_wheels
+        self.reset()
+
+    def reset(self):
+        self.duration = 0.0
+        self.normal, self.Q, self.P = (np.zeros(self.n) for _ in range(3))
+        self.impact_time = np.zeros(self.n)
+        self.impact, self.impact_Q, self.impact_P = (np.zeros(self.n) for _ in range(3))
+
+    def copy(self):
+        c = StepSums.__new__(StepSums)
+        c.n, c.duration = self.n, self.duration
+        for name in ("normal", "Q", "P", "impact_time", "impact", "impact_Q", "impact_P"):
+            setattr(c, name, getattr(self, name).copy())
+        return c
+
+    def add(self, result, dt):
+        N = np.asarray(result.normal_force_N, dtype=float).sum(axis=2).reshape(-1)
+        Q = np.asarray(result.Q_N, dtype=float).reshape(-1)
+        P = np.asarray(result.P_N, dtype=float).reshape(-1)
+        hit = np.asarray(result.impact, dtype=bool).reshape(-1)
+        self.duration += dt
+        self.normal += N * dt
+        self.Q += Q * dt
+        self.P += P * dt
+        if hit.any():
+            self.impact_time[hit] += dt
+            self.impact[hit] += np.asarray(result.impact_impulse_Ns, dtype=float).reshape(-1)[hit]
+            self.impact_Q[hit] += Q[hit] * dt
+            self.impact_P[hit] += P[hit] * dt
+
+    def average(self):
+        """Step-average (N, Q, P) per wheel (N)."""
+        h = self.duration if self.duration > 0.0 else 1.0
+        return self.normal / h, self.Q / h, self.P / h
+
+    def regular(self):
+        """(Q, P) averaged over the step without the wheel's impact sub-steps (NaN where none is left)."""
+        rest = self.duration - self.impact_time
+        ok = rest > 1e-12 * max(self.duration, 1e-300)
+        safe = np.where(ok, rest, 1.0)
+        Q = np.where(ok, (self.Q - self.impact_Q) / safe, np.nan)
+        P = np.where(ok, (self.P - self.impact_P) / safe, np.nan)
+        return Q, P
+
+
 class _FmuModel:
     """What both FMU wrappers delegate unchanged to their :class:`FmuInstance` ``self.fmu``: stepping,
     FMU state for rollback, and closing."""
@@ -332,11 +387,19 @@ class FmuBridge(_FmuModel):
         self.fmu.set_real(self.g_in)
 
 
+def centred_rolling_radius(scenario: Scenario) -> float:
+    """Rolling radius (m) of the centred wheelset's treads on the scenario's profiles: the vehicle starts
+    rolling at V / r without creep, as its rigid-track mode does on its own geometry."""
+    from vehicle_fmu.model import centred_rolling_radius as of_geometry
+    return of_geometry(_geometry(scenario, _vehicle_data(scenario)[1]))
+
+
 def vehicle_start_values(scenario: Scenario) -> dict:
     t = scenario.track
     values = {"contact_mode": 1, "speed": scenario.vehicle.speed, "curve_radius": t.curve_radius, "cant": t.cant,
               "friction_coefficient": t.friction_coefficient,
-              "restitution_coefficient": t.restitution_coefficient, "coupling_step": scenario.simulation.coupling_step}
+              "restitution_coefficient": t.restitution_coefficient, "coupling_step": scenario.simulation.coupling_step,
+              "centred_rolling_radius": centred_rolling_radius(scenario)}
     if scenario.vehicle.parameter_file:
         values["vehicle_file"] = str(scenario.resolve_path(scenario.vehicle.parameter_file))
     values.update(scenario.vehicle.fmu_parameters)
@@ -420,7 +483,8 @@ class VehicleBridgeSystem(CoupledSystem):
         self.time = 0.0
         self.contact_state = np.ones(2 * n, dtype=int)
         self.last = None            # last ContactStepResult
-        self.closed_contact_recovery = scenario.simulation.closed_contact_recovery
+        self.loaded_points = np.zeros((n, 2, 2), dtype=bool)    # contact memory: loaded in the last step
+        self.sums = StepSums(2 * n)
         self.last_rel_pos = np.zeros((n, 6))
         self.carbody = np.zeros(len(CARBODY_OUTPUTS) * self.n_cars)
         self.midspan = np.zeros(len(MIDSPAN_OUTPUTS))
@@ -476,9 +540,9 @@ class VehicleBridgeSystem(CoupledSystem):
         rel_vel = (v - T @ v_r).reshape(n, 6)
         rel_free = (v_free - T @ v_rf).reshape(n, 6)
         Y = Y_v + T @ Y_b @ T.T
-        loaded = (np.asarray(self.last.normal_force_N) > 0.0
-                  if self.closed_contact_recovery and self.last is not None else None)
-        result = self.solver.solve(rel_pos, rel_vel, rel_free, Y, self.layout.speed, dt, previously_loaded=loaded)
+        result = self.solver.solve(rel_pos, rel_vel, rel_free, Y, self.layout.speed, dt,
+                                   previously_loaded=self.loaded_points,
+                                   previous_state=self.contact_state.reshape(n, 2))
         f = np.asarray(result.wheelset_loads, dtype=float).reshape(n, 6)
         c2 = time.perf_counter()
 
@@ -498,6 +562,8 @@ class VehicleBridgeSystem(CoupledSystem):
         self.timing.steps += 1
         self.time += dt
         self.last, self.last_rel_pos = result, rel_pos
+        self.loaded_points = result.loaded
+        self.sums.add(result, dt)
         # energy fed in at the moving contacts: the wheel follows the rail along the deflected deck,
         # d/dt (E_vehicle + E_bridge) = f · (V ∂d_r/∂s) (the speed V is held, i.e. by the propulsion)
         self.moving_contact_work += float(np.dot((T.T @ f.reshape(-1)), convective)) * dt
@@ -505,18 +571,24 @@ class VehicleBridgeSystem(CoupledSystem):
         self.contact_state = np.asarray(result.state, dtype=int).reshape(-1)
         return self.contact_state
 
+    def begin_coupling_step(self):
+        """Called by the run loop before each coupling step: the step's impulse sums start from zero."""
+        self.sums.reset()
+
     # -- rollback ---------------------------------------------------------------------------------
     def snapshot(self):
         return ([v.get_state() for v in self.vehicles], self.bridge.get_state(), self.time,
                 self.contact_state.copy(), self.last, self.last_rel_pos, self.carbody, self.midspan,
-                self.ground_acc, self.on_deck, self.moving_contact_work)
+                self.ground_acc, self.on_deck, self.moving_contact_work, self.loaded_points, self.sums.copy())
 
     def restore(self, snap):
         for v, state in zip(self.vehicles, snap[0]):
             v.set_state(state)
         self.bridge.set_state(snap[1])
         (self.time, self.contact_state, self.last, self.last_rel_pos, self.carbody, self.midspan,
-         self.ground_acc, self.on_deck, self.moving_contact_work) = snap[2], snap[3].copy(), *snap[4:]
+         self.ground_acc, self.on_deck, self.moving_contact_work, self.loaded_points) = (
+            snap[2], snap[3].copy(), *snap[4:12])
+        self.sums = snap[12].copy()
         self.timing.rollbacks += 1
 
     def release(self, snap):
@@ -543,21 +615,28 @@ class VehicleBridgeSystem(CoupledSystem):
         return cols
 
     def wheel_quantities(self):
-        """Per wheel (8 per car): N, Q, P, Q/P, ΔP/P̄, gap, contact angle, state of the last contact step."""
+        """Per wheel (8 per car) over the last coupling step (:class:`StepSums`): step-average N, Q, P
+        (impacts included: impulse / h), Q/P and ΔP/P̄ of the forces outside the wheel's impact sub-steps
+        (NaN if the whole step was an impact), the gap and contact angle of the last sub-step, the
+        state, and the impact impulse (N s)."""
         from contact.safety import derailment_factor, offload_factor
-        r = self.last
-        N = np.asarray(r.normal_force_N, dtype=float)               # (n_ws, 2, 2): tread, flange
-        normal = (N[..., 0] + N[..., 1]).reshape(-1)                # = sum over the two points
-        Q = np.asarray(r.Q_N, dtype=float).reshape(-1)
-        P = np.asarray(r.P_N, dtype=float).reshape(-1)
-        g = np.asarray(r.normal_gap_m, dtype=float)
+        r, sums = self.last, self.sums
+        g = np.asarray(r.normal_gap_end_m, dtype=float)
         gap = np.minimum(g[..., 0], g[..., 1]).reshape(-1)          # nan-propagating like np.min
+        gap = np.where(self.contact_state > 0, 0.0, np.maximum(gap, 0.0))
+        N = np.asarray(r.normal_force_N, dtype=float)
         angle = np.asarray(r.contact_angle_rad, dtype=float)
-        angle = np.where(N[..., 1] > 0.0, angle[..., 1], angle[..., 0]).reshape(-1)
+        angle = np.where(N[..., 1] > N[..., 0], angle[..., 1], angle[..., 0]).reshape(-1)
         gap[~np.isfinite(gap)] = np.nan
-        return (normal, Q, P, np.asarray(derailment_factor(Q, P), dtype=float),
-                np.asarray(offload_factor(P, self.static_wheel_load), dtype=float),
-                gap, angle, self.contact_state.astype(float))
+        normal, Q, P = sums.average()
+        Q_r, P_r = sums.regular()
+        with np.errstate(invalid="ignore"):
+            q_over_p = np.asarray(derailment_factor(np.nan_to_num(Q_r), np.nan_to_num(P_r)), dtype=float)
+            offload = np.asarray(offload_factor(np.nan_to_num(P_r), self.static_wheel_load), dtype=float)
+        undefined = ~np.isfinite(P_r)
+        q_over_p[undefined] = np.nan
+        offload[undefined] = np.nan
+        return (normal, Q, P, q_over_p, offload, gap, angle, self.contact_state.astype(float), sums.impact.copy())
 
     def row(self):
         return np.concatenate([[self.time], self.ground_acc, self.carbody, *self.wheel_quantities(),
@@ -587,6 +666,45 @@ def event_kinds(old: int, new: int) -> list:
     if flange_old and not flange_new:
         kinds.append("flange_contact_end")
     return kinds
+
+
+def record_events(results, flights, system, events, state_before, step):
+    """Contact events of one coupling step into ``results`` (state changes, and "impact" events with
+    their impulses from the system's :class:`StepSums`) and the flights into ``flights``."""
+    sums = getattr(system, "sums", None)
+    impacts = {} if sums is None else {int(w) + 1: w for w in np.flatnonzero(sums.impact > 0.0)}
+    state = state_before.copy()
+    for e in events:
+        wheel = e.contact + 1
+        on_bridge = bool(system.on_deck[e.contact // 2])
+        for kind in event_kinds(e.old_state, e.new_state):
+            results.add_event(e.time, wheel, kind, uncertainty_s=e.uncertainty, on_bridge=on_bridge,
+                              localised=e.localised)
+            if kind == "liftoff":
+                flights.liftoff(wheel, e.time, state[partner_wheel(wheel) - 1], on_bridge)
+            elif kind == "recontact":
+                w = impacts.get(wheel)
+                flights.recontact(wheel, e.time, 0.0 if w is None else float(sums.impact[w]))
+        state[e.contact] = e.new_state
+    for wheel, w in impacts.items():
+        own = [e for e in events if e.contact + 1 == wheel and e.new_state > 0]
+        t, dt = (own[0].time, own[0].uncertainty) if own else (system.time - 0.5 * step, 0.5 * step)
+        P, Q = float(sums.impact_P[w]), float(sums.impact_Q[w])
+        results.add_event(t, wheel, "impact", uncertainty_s=dt, on_bridge=bool(system.on_deck[w // 2]),
+                          impulse_Ns=float(sums.impact[w]), vertical_impulse_Ns=P, lateral_impulse_Ns=Q,
+                          impulse_ratio=abs(Q) / P if P > 0.0 else math.inf)
+    if flights.open:
+        flights.update(system.wheel_quantities()[5])
+
+
+def flight_summary(flights, events) -> dict:
+    """summary.json entries "flights" (each flight) and "flight_statistics" and "impacts"."""
+    impacts = [e for e in events if e["kind"] == "impact"]
+    return {"flights": flights.all_flights(), "flight_statistics": flights.statistics(),
+            "impacts": {"count": len(impacts),
+                        "largest_impulse_Ns": max((e["impulse_Ns"] for e in impacts), default=0.0),
+                        "note": "impact steps are excluded from Q/P and dP/P (their forces are impulse / h); "
+                                "each impact is an event with its impulses"}}
 
 
 # ------------------------------------------------------------------------------------------ run
@@ -667,6 +785,7 @@ def run_scenario(scenario: Scenario, output_dir, duration=None, fmu_dir=None, pr
             "{desc}: {n:.3f}/{total:.3f} s |{bar}| {elapsed}<{remaining} {postfix}"))
     status, reason, stopped = "completed", "", None
     every = scenario.output.every_n_steps
+    flights = FlightRecorder(len(system.contact_state))
     try:
         with results, StopRequest() as stop:
             for i in range(n_steps):
@@ -674,12 +793,13 @@ def run_scenario(scenario: Scenario, output_dir, duration=None, fmu_dir=None, pr
                 step = min(h, duration - system.time)
                 if step <= 1e-12:
                     break
+                begin = getattr(system, "begin_coupling_step", None)
+                if begin is not None:
+                    begin()
+                state_before = system.contact_state.copy()
                 events = advance(system, step, sim.event_tolerance, sim.max_event_bisections,
                                  sim.max_localised_events_per_step)
-                for e in events:
-                    for kind in event_kinds(e.old_state, e.new_state):
-                        results.add_event(e.time, e.contact + 1, kind, uncertainty_s=e.uncertainty,
-                                          on_bridge=bool(system.on_deck[e.contact // 2]), localised=e.localised)
+                record_events(results, flights, system, events, state_before, step)
                 written = bool(events) or i % every == 0
                 if written:
                     results.write_row(system.row())
@@ -699,9 +819,11 @@ def run_scenario(scenario: Scenario, output_dir, duration=None, fmu_dir=None, pr
                         bar.set_postfix_str("contact " + "".join(str(s) for s in system.contact_state)
                                             + f" events {len(results.events)}")
             results.info["timing"] = system.timing.as_dict()
+            results.info.update(flight_summary(flights, results.events))
             results.close(status, reason or f"reached t = {system.time:.6g} s", stopped)
     finally:
         results.info["timing"] = system.timing.as_dict()
+        results.info.update(flight_summary(flights, results.events))
         if bar is not None:
             bar.close()
         system.close()

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from orchestrator.coupling import scaled_interface
-from orchestrator.master import N_WHEELSETS, VehicleBridgeSystem
+from orchestrator.master import N_WHEELSETS, VehicleBridgeSystem, centred_rolling_radius
 from orchestrator.scenario import Scenario
 
 
@@ -42,7 +42,8 @@ class CoreVehicle:
             load_vehicle(vehicle_file), speed=scenario.vehicle.speed, curve_radius=t.curve_radius, cant=t.cant,
             friction_coefficient=t.friction_coefficient, restitution_coefficient=t.restitution_coefficient,
             contact_mode=COUPLED, coupling_step=scenario.simulation.coupling_step,
-            max_internal_step=extra.get("max_internal_step", 1e-3))
+            max_internal_step=extra.get("max_internal_step", 1e-3),
+            centred_rolling_radius=centred_rolling_radius(scenario))
         self.loads = np.zeros(6 * N_WHEELSETS)
 
     def set_ground_acceleration(self, a):

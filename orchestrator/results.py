@@ -18,7 +18,7 @@ import numpy as np
 
 from orchestrator.scenario import Scenario, write_resolved_scenario
 
-EVENT_KINDS = ("liftoff", "recontact", "flange_contact_start", "flange_contact_end", "derailment")
+EVENT_KINDS = ("liftoff", "recontact", "flange_contact_start", "flange_contact_end", "impact", "derailment")
 
 
 @dataclass
@@ -34,12 +34,14 @@ class PeakCheck:
     column: str = ""
 
     def update(self, t, values):
-        """Take the row's peak (first maximum) unless a value is nan or the maximum infinite; in Python
-        floats (a few values per row: cheaper than array calls)."""
+        """Take the row's peak (first maximum) over its values that are not nan (a wheel's Q/P at an
+        impact step is nan: not defined there) unless the maximum is infinite; in Python floats (a few
+        values per row: cheaper than array calls)."""
         x = values.tolist() if isinstance(values, np.ndarray) else list(values)
         if self.absolute:
             x = [abs(v) for v in x]
-        if not x or any(v != v for v in x):
+        x = [-math.inf if v != v else v for v in x]
+        if not x or max(x) == -math.inf:
             return
         peak = max(x)
         if math.isfinite(peak) and (peak > self.value or math.isnan(self.time)):

@@ -45,6 +45,7 @@ MASTER_OWNED_FMU_PARAMETERS = {
         "restitution_coefficient": "track.restitution_coefficient",
         "coupling_step": "simulation.coupling_step",
         "vehicle_file": "vehicle.parameter_file",
+        "centred_rolling_radius": "track.wheel_profile / track.rail_profile (the master's contact geometry)",
     },
     "bridge": {
         "span_length": "bridge.span_length",
@@ -71,10 +72,6 @@ class SimulationSettings:
     event_tolerance: float = 1.0e-4   # s, how closely contact events are localised by rollback
     max_event_bisections: int = 12    # rollback-and-halve rounds per event at most
     max_localised_events_per_step: int = 4   # chattering guard: later changes in the step at step resolution
-    # drift correction of contacts loaded in the previous step for both signs of the gap (a loaded
-    # wheel left above its rail is let down; contact.interface): fewer spurious lift-offs, but the
-    # stabilisation does work (energy residual of test_energy 0.4 J -> 3.6 J); off: penetrations only
-    closed_contact_recovery: bool = False
 
 
 @dataclass
@@ -191,9 +188,6 @@ def _validate(s: Scenario) -> None:
     sim.max_event_bisections = _require_int(f("simulation", "max_event_bisections"), sim.max_event_bisections, 0, 30)
     sim.max_localised_events_per_step = _require_int(f("simulation", "max_localised_events_per_step"),
                                                      sim.max_localised_events_per_step, 0, 1000)
-    if not isinstance(sim.closed_contact_recovery, bool):
-        raise InputError(f"{f('simulation', 'closed_contact_recovery')} must be true or false, "
-                         f"got {sim.closed_contact_recovery!r}")
 
     v = s.vehicle
     v.count = _require_int(f("vehicle", "count"), v.count, 1, 4,

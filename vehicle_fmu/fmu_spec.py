@@ -25,7 +25,8 @@ FMU_SPEC = {
     "documentation": _HERE / "documentation.html",
     "units": {
         "speed": "m/s", "curve_radius": "m", "cant": "m", "friction_coefficient": "1",
-        "restitution_coefficient": "1", "coupling_step": "s", "max_internal_step": "s",
+        "restitution_coefficient": "1", "coupling_step": "s", "max_internal_step": "s", "event_tolerance": "s",
+        "centred_rolling_radius": "m", "wheel_impact_impulse": "N.s",
         "ground_acc_x": "m/s2", "ground_acc_y": "m/s2", "ground_acc_z": "m/s2",
         "wheelset_force_x": "N", "wheelset_force_y": "N", "wheelset_force_z": "N",
         "wheelset_moment_x": "N.m", "wheelset_moment_y": "N.m", "wheelset_moment_z": "N.m",

@@ -32,6 +32,11 @@ _PARAMETERS = {
     "restitution_coefficient": (0.0, "Newton restitution coefficient e of wheel-rail impacts, [0, 1]; paper: 0"),
     "coupling_step": (1e-3, "Communication step h (s) for which the *_free outputs and mobility are given"),
     "max_internal_step": (1e-3, "Largest internal step (s); a longer communication step is split in equal sub-steps"),
+    "event_tolerance": (1e-4, "rigid_track mode: contact-state changes (lift-off, recontact, flange contact) are "
+                              "localised by rollback to this (s), in (1e-8, max_internal_step]"),
+    "centred_rolling_radius": (0.0, "Rolling radius (m) of the centred wheelset's treads: the wheelsets start spinning at "
+                                    "V / r without creep; 0 = rigid_track: of the vehicle's own S1002/UIC60 geometry, "
+                                    "coupled: the nominal r0 (the master sets its geometry's value)"),
 }
 
 
@@ -106,8 +111,9 @@ class Vehicle(FacadeMixin, Fmi2Slave):
 
     # layout of the value vector: state part, then prediction part
     _CARBODY = 0                           # acc_y, acc_z, disp_y, disp_z, roll
-    _WHEELS = 5                            # 8 wheels x (normal, lateral, Q/P, offload, angle, gap)
-    _POS = _WHEELS + 6 * N_WHEELS          # wheelset k, coordinate j at 6 k + j
+    _WHEELS = 5                            # 8 wheels x (normal, lateral, Q/P, offload, angle, gap, impact impulse)
+    _N_WHEEL_VALUES = 7
+    _POS = _WHEELS + _N_WHEEL_VALUES * N_WHEELS   # wheelset k, coordinate j at 6 k + j
     _VEL = _POS + 6 * N_WS
     _SPIN = _VEL + 6 * N_WS
     _n_state = _SPIN + N_WS
@@ -127,7 +133,7 @@ class Vehicle(FacadeMixin, Fmi2Slave):
         self._real_out("carbody_roll", "Car-body roll angle relative to the track frame (rad, + lifts left)", c + 4)
         wheel = lambda i, w=None: f"wheel {i + 1} ({'left' if i % 2 == 0 else 'right'} of wheelset {i // 2 + 1})"
         for i in range(N_WHEELS):
-            w = self._WHEELS + 6 * i
+            w = self._WHEELS + self._N_WHEEL_VALUES * i
             self._real_out(f"wheel_normal_force[{i + 1}]", f"Normal contact force on {wheel(i)}, step average (N)", w)
             self._real_out(f"wheel_lateral_force[{i + 1}]", f"Lateral contact force Q on {wheel(i)}, track frame y (N)",
                            w + 1)
@@ -138,6 +144,9 @@ class Vehicle(FacadeMixin, Fmi2Slave):
                                                       "(rad)", w + 4)
             self._real_out(f"wheel_rail_gap[{i + 1}]", f"Normal wheel-rail gap of {wheel(i)} (m, 0 while in contact)",
                            w + 5)
+            self._real_out(f"wheel_impact_impulse[{i + 1}]", f"rigid_track mode: normal impulse of the impacts of "
+                                                             f"{wheel(i)} in the last communication step (N.s; "
+                                                             "its forces there are impulse / step)", w + 6)
             self._out(f"contact_state[{i + 1}]", f"Contact state of {wheel(i)}: 0 separated, 1 tread, 2 flange, "
                                                  "3 two-point", lambda i=i: int(s().state.wheels.state[i]), Integer)
         self._out("derailed", "True once a flange has climbed over the rail crown (relative lateral displacement "
@@ -163,7 +172,7 @@ class Vehicle(FacadeMixin, Fmi2Slave):
                                f"per unit load {GEN[c % 6]} on wheelset {c // 6 + 1} over coupling_step (row-major)",
                                self._MOBILITY + r * n_ws + c)
         self._values = np.zeros(self._N_VALUES)
-        self._wheel_values = self._values[self._WHEELS:self._POS].reshape(N_WHEELS, 6).T    # (6, 8) view
+        self._wheel_values = self._values[self._WHEELS:self._POS].reshape(N_WHEELS, self._N_WHEEL_VALUES).T  # (7, 8)
 
     def _invalidate(self):
         self._state_valid = self._prediction_valid = False
@@ -180,8 +189,8 @@ class Vehicle(FacadeMixin, Fmi2Slave):
             vals[c + 2:c + 5] = st.q[1:4]
             w, (q_over_p, offload) = st.wheels, sim.safety()
             wv = self._wheel_values
-            wv[0], wv[1], wv[2], wv[3], wv[4], wv[5] = (w.normal_force, w.lateral_force, q_over_p, offload,
-                                                        w.contact_angle, w.gap)
+            wv[0], wv[1], wv[2], wv[3], wv[4], wv[5], wv[6] = (w.normal_force, w.lateral_force, q_over_p, offload,
+                                                               w.contact_angle, w.gap, w.impact_impulse)
             vals[self._POS:self._VEL] = st.q[core.WHEELSET_DOFS]
             vel = st.v[core.WHEELSET_DOFS]
             vals[self._VEL:self._SPIN] = vel
@@ -274,7 +283,8 @@ class Vehicle(FacadeMixin, Fmi2Slave):
                 cant=self.par["cant"], friction_coefficient=self.par["friction_coefficient"],
                 restitution_coefficient=self.par["restitution_coefficient"], contact_mode=self.contact_mode,
                 coupling_step=self.par["coupling_step"], max_internal_step=self.par["max_internal_step"],
-                start_time=self.start_time)
+                start_time=self.start_time, event_tolerance=self.par["event_tolerance"],
+                centred_rolling_radius=self.par["centred_rolling_radius"])
             self._invalidate()
         self.sim.state.ground_acc[:] = self.ground_acc
         return self.sim

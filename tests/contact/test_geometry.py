@@ -118,10 +118,9 @@ def test_cone_equilibrium_and_conicity_match_closed_form():
 # --- S1002 / UIC60 1:40 ---------------------------------------------------------------------------------
 def test_nominal_position(geo):
     q = geo.query([0.0], [0.0])
-    # the exact search touches both treads; the table's tread gap is smoothed over the S1002/UIC60
-    # contact-point jump at dy = 0.25 mm (contact.geometry.GAP_SMOOTHING_*): measured -2.3 um here
+    # the exact search and the table (its smoothed tread gap shifted to keep this position) touch both
     assert geo.exact([0.0], [0.0])[0, :, 0, 0] == pytest.approx([0.0, 0.0], abs=1e-12)
-    assert q.vertical_gap_m[0, :, 0] == pytest.approx([0.0, 0.0], abs=3e-6)
+    assert q.vertical_gap_m[0, :, 0] == pytest.approx([0.0, 0.0], abs=1e-12)
     assert np.all(q.vertical_gap_m[0, :, 1] > 1e-3)              # flanges clear
     assert q.rolling_radius_m[0, :, 0] == pytest.approx([0.46, 0.46], abs=5e-4)
     assert np.all((q.contact_angle_rad[0, :, 0] > 0) & (q.contact_angle_rad[0, :, 0] < 0.1))

@@ -50,7 +50,6 @@ def test_empty_file_gives_defaults(tmp_path):
     ({"ground_motion": {"source": "none", "seed": 2}}, "source = \"none\" takes no other keys"),
     ({"output": {"every_n_steps": 0}}, "scenario field output.every_n_steps must be in"),
     ({"output": {"plots": 1}}, "scenario field output.plots must be true or false"),
-    ({"simulation": {"closed_contact_recovery": "yes"}}, "scenario field simulation.closed_contact_recovery must be true or false"),
     ({"bridge": {"spn_length": 3}}, "unknown scenario field bridge.spn_length"),
     ({"brige": {}}, "unknown scenario section [brige]"),
 ])
