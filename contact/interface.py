@@ -104,6 +104,11 @@ class ContactStepResult:
     impact_impulse_Ns: np.ndarray = None    # (n_ws, 2) normal impulse of the wheel's impacting points
     step_s: float = 0.0                     # h of the step
 
+    def memory(self):
+        """The keyword arguments of the next step's :meth:`ContactStepSolver.solve` from this result."""
+        return {"previously_loaded": self.loaded, "previous_state": np.asarray(self.state),
+                "previous_loads": np.asarray(self.wheelset_loads)}
+
     @property
     def loaded(self):
         """(n_ws, 2, 2) bool: points that carried load (the next step's ``previously_loaded``)."""
@@ -152,6 +157,24 @@ class ContactStepSolver:
                                  self.penetration_recovery, self.max_sweeps, self.liftoff_gap_m,
                                  self.impact_speed_mps], dtype=float)
 
+    def _kernel(self, rel_pos, mid, end, rel_vel, free_rel_vel, Y, V, h, persist, prev_state):
+        """One pass of the compiled step with one table query at the start, mid and end positions."""
+        geo = self.geometry.query(np.r_[rel_pos[:, 1], mid[:, 1], end[:, 1]],
+                                  np.r_[rel_pos[:, 3], mid[:, 3], end[:, 3]])
+        rolling_curvature = getattr(geo, "wheel_curvature_rolling_1pm", None)
+        slope_y = getattr(geo, "vertical_gap_slope_lateral", None)
+        if slope_y is None:
+            raise InputError("geometry.query must return vertical_gap_slope_lateral and vertical_gap_slope_roll_m "
+                             "(the gradient of the gap that the contact constraint uses)")
+        fields = np.array((geo.vertical_gap_m, geo.contact_angle_rad, geo.rolling_radius_m,
+                           geo.wheel_contact_lateral_m, geo.wheel_curvature_transverse_1pm,
+                           geo.rail_curvature_transverse_1pm,
+                           geo.rail_curvature_transverse_1pm if rolling_curvature is None
+                           else rolling_curvature, slope_y, geo.vertical_gap_slope_roll_m), dtype=float)
+        out = _step(fields, rolling_curvature is not None, rel_pos, mid, end, rel_vel, free_rel_vel, Y, float(V),
+                    float(h), persist, prev_state, self._params, self._kalker.nodes, KALKER_S_NODES, *HERTZ_TABLE)
+        return out, getattr(geo, "clamped", None)
+
     # ------------------------------------------------------------------ checks
     @staticmethod
     def _as_states(name, value, n_ws):
@@ -161,14 +184,16 @@ class ContactStepSolver:
         return arr
 
     def solve(self, rel_pos, rel_vel, free_rel_vel, mobility, speed_mps, h_s, previously_loaded=None,
-              previous_state=None):
+              previous_state=None, previous_loads=None):
         """One step; see the module docstring for the equations and units.
 
         ``previously_loaded`` (n_ws, 2, 2) bool: the candidate points that carried load in the caller's
         previous step (persistent contacts: held on the rail by the position-level correction);
         ``previous_state`` (n_ws, 2) int: the wheel states the previous step returned (lift-off
-        hysteresis). None: no point loaded / states from this step alone. A caller stepping in time
-        passes both from its previous result: :meth:`ContactStepResult.memory`."""
+        hysteresis); ``previous_loads`` (n_ws, 6): the contact loads of the previous step, for the
+        prediction of the mid-step position where the normal rows are evaluated (q + h/4 (v + v_free +
+        Y f_prev); without them v_free alone). None: no point loaded / states from this step alone / no
+        loads. A caller stepping in time passes them from its previous result (:meth:`memory`)."""
         rel_pos = np.ascontiguousarray(rel_pos, dtype=float)
         if rel_pos.ndim != 2 or rel_pos.shape[1] != 6:
             raise InputError(f"rel_pos must have shape (n_wheelsets, 6), got {rel_pos.shape}")
@@ -198,25 +223,27 @@ class ContactStepSolver:
                 raise InputError(f"previous_state must have shape (n_wheelsets, 2) = ({n_ws}, 2), "
                                  f"got {prev_state.shape}")
             prev_state = prev_state.ravel()
-        if not (np.isfinite(rel_vel).all() and np.isfinite(free_rel_vel).all()):
-            mid = rel_pos                       # the kernel reports the non-finite input
-        else:
-            mid = rel_pos + (0.25 * h) * (rel_vel + free_rel_vel)
-        # one table query for the step start (gaps) and the predicted mid-step position (rows, frames)
-        geo = self.geometry.query(np.r_[rel_pos[:, 1], mid[:, 1]], np.r_[rel_pos[:, 3], mid[:, 3]])
-        rolling_curvature = getattr(geo, "wheel_curvature_rolling_1pm", None)
-        slope_y = getattr(geo, "vertical_gap_slope_lateral", None)
-        if slope_y is None:
-            raise InputError("geometry.query must return vertical_gap_slope_lateral and vertical_gap_slope_roll_m "
-                             "(the gradient of the gap that the contact constraint uses)")
-        fields = np.array((geo.vertical_gap_m, geo.contact_angle_rad, geo.rolling_radius_m,
-                           geo.wheel_contact_lateral_m, geo.wheel_curvature_transverse_1pm,
-                           geo.rail_curvature_transverse_1pm,
-                           geo.rail_curvature_transverse_1pm if rolling_curvature is None
-                           else rolling_curvature, slope_y, geo.vertical_gap_slope_roll_m), dtype=float)
-        clamped = getattr(geo, "clamped", None)
-        out = _step(fields, rolling_curvature is not None, rel_pos, mid, rel_vel, free_rel_vel, Y, float(V),
-                    float(h), persist, prev_state, self._params, self._kalker.nodes, KALKER_S_NODES, *HERTZ_TABLE)
+        finite = np.isfinite(rel_vel).all() and np.isfinite(free_rel_vel).all() and np.isfinite(Y).all()
+        v_pred = free_rel_vel
+        if previous_loads is not None and finite:
+            f_prev = np.asarray(previous_loads, dtype=float).reshape(-1)
+            if f_prev.shape != (6 * n_ws,) or not np.isfinite(f_prev).all():
+                raise InputError(f"previous_loads must be finite with shape (n_wheelsets, 6) = ({n_ws}, 6)")
+            v_pred = free_rel_vel + (Y @ f_prev).reshape(n_ws, 6)
+        for _ in range(_MIDPOINT_PASSES):
+            # the mid-step position (rows, frames) and the end (discrete gradient) predicted with v_pred; a
+            # step whose end velocity moves the predicted lateral/roll displacement by more than
+            # _MIDPOINT_TOLERANCE_M is solved again with its own end velocity (contact forces changing fast)
+            mid = rel_pos + (0.25 * h) * (rel_vel + v_pred) if finite else rel_pos
+            end = 2.0 * mid - rel_pos
+            out, clamped = self._kernel(rel_pos, mid, end, rel_vel, free_rel_vel, Y, V, h, persist, prev_state)
+            status, v_end = out[-1], out[4][:, 6:]
+            if status or not finite:
+                break
+            miss = 0.5 * h * np.max(np.hypot(v_end[:, 1] - v_pred[:, 1], _ROLL_LEVER_M * (v_end[:, 3] - v_pred[:, 3])))
+            if miss <= _MIDPOINT_TOLERANCE_M:
+                break
+            v_pred = v_end
         point, active, state, wheel_force, wheelset, impact, residual, method, status = out
         if status:
             if status in _INPUT_ERRORS:
@@ -241,6 +268,9 @@ class ContactStepSolver:
 
 
 _NON_FINITE_VEL, _NON_FINITE_FREE, _NON_FINITE_MOBILITY, _SINGULAR_CREEP = 100, 101, 102, 110
+#: passes of the contact step at most, and the tolerance (m) on the predicted lateral / roll displacement
+#: (roll times _ROLL_LEVER_M) below which a pass is accepted (see ContactStepSolver.solve)
+_MIDPOINT_PASSES, _MIDPOINT_TOLERANCE_M = 3, 2e-7
 _PGS = METHOD_NAMES.index("pgs")
 _INPUT_ERRORS = {_NON_FINITE_VEL: "rel_vel must be finite", _NON_FINITE_FREE: "free_rel_vel must be finite",
                  _NON_FINITE_MOBILITY: "mobility must be a finite ({n}, {n}) matrix, got {shape}"}
@@ -252,6 +282,8 @@ _INPUT_ERRORS = {_NON_FINITE_VEL: "rel_vel must be finite", _NON_FINITE_FREE: "f
  _IMPACT_SPEED) = range(13)
 #: a persistent contact whose gap has opened beyond this (m) is treated as any other candidate
 _PERSIST_MAX_GAP_M = 1e-3
+#: metric of the discrete gradient: roll scaled by half the contact-point spacing (m / rad)
+_ROLL_LEVER_M = 0.75
 
 
 @kernel
@@ -294,11 +326,11 @@ def _transpose_times(rows, blocks, x, n_dof):
 
 
 @kernel
-def _step(fields, has_rolling_curvature, rel_pos, mid_pos, rel_vel, free_rel_vel, Y, V, h, persist, prev_state,
-          params, kalker_nodes, kalker_s_nodes, theta_grid, m_grid, n_grid):
+def _step(fields, has_rolling_curvature, rel_pos, mid_pos, end_pos, rel_vel, free_rel_vel, Y, V, h, persist,
+          prev_state, params, kalker_nodes, kalker_s_nodes, theta_grid, m_grid, n_grid):
     """The contact step of the module docstring for candidate points c = 4 k + 2 side + point. ``fields``
     rows 0..n_ws-1 at the step start (gaps), n_ws..2 n_ws-1 at the predicted mid-step position (rows,
-    frames, curvatures)."""
+    frames, curvatures), 2 n_ws..3 n_ws-1 at the predicted end (discrete gradient)."""
     n_ws = rel_pos.shape[0]
     n_dof = 6 * n_ws
     n_c = 4 * n_ws
@@ -360,9 +392,21 @@ def _step(fields, has_rolling_curvature, rel_pos, mid_pos, rel_vel, free_rel_vel
         cd = np.cos(delta[c])
         jac[c, 3, :] = 0.0
         if valid[c]:
-            jac[c, 3, 1] = cd * f_slope_y[m]
+            # discrete gradient (Gonzalez): the mid-step slopes plus the part of the predicted change of
+            # the gap they miss, along the predicted displacement, so that row . dq = g(q_end) - g(q_start)
+            # exactly for the predicted step: no drift and no work from the linearisation
+            s_y, s_r = f_slope_y[m], f_slope_roll[m]
+            e_end = c + 2 * n_c
+            dy = end_pos[k, 1] - rel_pos[k, 1]
+            dr = end_pos[k, 3] - rel_pos[k, 3]
+            norm = dy * dy + _ROLL_LEVER_M * _ROLL_LEVER_M * dr * dr
+            if norm > 1e-24 and np.isfinite(f_gap[e_end]):
+                miss = (f_gap[e_end] - f_gap[c]) - (s_y * dy + s_r * dr)
+                s_y += miss * dy / norm
+                s_r += miss * _ROLL_LEVER_M * _ROLL_LEVER_M * dr / norm
+            jac[c, 3, 1] = cd * s_y
             jac[c, 3, 2] = cd
-            jac[c, 3, 3] = cd * f_slope_roll[m]
+            jac[c, 3, 3] = cd * s_r
             gap[c] = (f_gap[c] + rel_pos[k, 2]) * cd
         else:
             jac[c, 3, 2] = 1.0
@@ -393,9 +437,12 @@ def _step(fields, has_rolling_curvature, rel_pos, mid_pos, rel_vel, free_rel_vel
         for i in range(n_a):
             g = gap[act[i]]
             if pers[act[i]]:
-                # persistent contact: held on the rail at position level (gap of either sign brought
-                # to zero at rate gamma / h), no restitution (it is not an impact)
-                recovery[i] = params[_RECOVERY] * g / h
+                # persistent contact: held on the rail at position level. The end gap of the trapezoidal
+                # update is g + h/2 (gdot_pre + gdot_end): gdot_end = -gamma g / h (either sign of g), and
+                # where the start velocity approaches along this step's row (the contact point ran over a
+                # kink of the gap, or the rail moved) also -gdot_pre, so that half of it is not carried
+                # into the rail; no restitution (it is not an impact)
+                recovery[i] = params[_RECOVERY] * g / h + min(b_pre[i], 0.0)
                 b_pre[i] = 0.0
             else:
                 # newly closing: Newton's law -e gdot_pre; only a penetration is pushed out

@@ -484,6 +484,7 @@ class VehicleBridgeSystem(CoupledSystem):
         self.contact_state = np.ones(2 * n, dtype=int)
         self.last = None            # last ContactStepResult
         self.loaded_points = np.zeros((n, 2, 2), dtype=bool)    # contact memory: loaded in the last step
+        self.previous_loads = None                              # and its loads (None: none yet)
         self.sums = StepSums(2 * n)
         self.last_rel_pos = np.zeros((n, 6))
         self.carbody = np.zeros(len(CARBODY_OUTPUTS) * self.n_cars)
@@ -542,7 +543,8 @@ class VehicleBridgeSystem(CoupledSystem):
         Y = Y_v + T @ Y_b @ T.T
         result = self.solver.solve(rel_pos, rel_vel, rel_free, Y, self.layout.speed, dt,
                                    previously_loaded=self.loaded_points,
-                                   previous_state=self.contact_state.reshape(n, 2))
+                                   previous_state=self.contact_state.reshape(n, 2),
+                                   previous_loads=self.previous_loads)
         f = np.asarray(result.wheelset_loads, dtype=float).reshape(n, 6)
         c2 = time.perf_counter()
 
@@ -563,6 +565,7 @@ class VehicleBridgeSystem(CoupledSystem):
         self.time += dt
         self.last, self.last_rel_pos = result, rel_pos
         self.loaded_points = result.loaded
+        self.previous_loads = np.asarray(result.wheelset_loads, dtype=float)
         self.sums.add(result, dt)
         # energy fed in at the moving contacts: the wheel follows the rail along the deflected deck,
         # d/dt (E_vehicle + E_bridge) = f · (V ∂d_r/∂s) (the speed V is held, i.e. by the propulsion)
@@ -579,7 +582,8 @@ class VehicleBridgeSystem(CoupledSystem):
     def snapshot(self):
         return ([v.get_state() for v in self.vehicles], self.bridge.get_state(), self.time,
                 self.contact_state.copy(), self.last, self.last_rel_pos, self.carbody, self.midspan,
-                self.ground_acc, self.on_deck, self.moving_contact_work, self.loaded_points, self.sums.copy())
+                self.ground_acc, self.on_deck, self.moving_contact_work, self.loaded_points, self.sums.copy(),
+                self.previous_loads)
 
     def restore(self, snap):
         for v, state in zip(self.vehicles, snap[0]):
@@ -589,6 +593,7 @@ class VehicleBridgeSystem(CoupledSystem):
          self.ground_acc, self.on_deck, self.moving_contact_work, self.loaded_points) = (
             snap[2], snap[3].copy(), *snap[4:12])
         self.sums = snap[12].copy()
+        self.previous_loads = snap[13]
         self.timing.rollbacks += 1
 
     def release(self, snap):
@@ -691,6 +696,7 @@ def record_events(results, flights, system, events, state_before, step):
         t, dt = (own[0].time, own[0].uncertainty) if own else (system.time - 0.5 * step, 0.5 * step)
         P, Q = float(sums.impact_P[w]), float(sums.impact_Q[w])
         results.add_event(t, wheel, "impact", uncertainty_s=dt, on_bridge=bool(system.on_deck[w // 2]),
+                          localised=bool(own and own[0].localised),
                           impulse_Ns=float(sums.impact[w]), vertical_impulse_Ns=P, lateral_impulse_Ns=Q,
                           impulse_ratio=abs(Q) / P if P > 0.0 else math.inf)
     if flights.open:

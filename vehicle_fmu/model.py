@@ -401,7 +401,8 @@ class RigidTrackSystem:
         res = sim.contact_solver.solve((w @ s.q).reshape(N_WHEELSETS, 6), (w @ s.v).reshape(N_WHEELSETS, 6),
                                        (w @ v_free).reshape(N_WHEELSETS, 6), st.mobility, sim.track.speed, dt,
                                        previously_loaded=s.wheels.loaded_points,
-                                       previous_state=s.wheels.state.reshape(N_WHEELSETS, 2))
+                                       previous_state=s.wheels.state.reshape(N_WHEELSETS, 2),
+                                       previous_loads=s.wheelset_loads)
         sim._advance_smooth(st, v_free, np.asarray(res.wheelset_loads, dtype=float).reshape(N_WHEELSETS, 6))
         s.wheels = wheel_outputs(res)
         self.impact_impulse += s.wheels.impact_impulse

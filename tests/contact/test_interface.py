@@ -63,7 +63,9 @@ def free_wheelset(n_ws=1):
 
 def step(solver, q, v, f_ext, speed, n_ws=1, previous=None):
     """One contact step of free wheelsets; ``previous`` (the last result) passes the contact memory as a
-    caller stepping in time does (persistent contacts, lift-off hysteresis)."""
+    caller stepping in time does (persistent contacts, lift-off hysteresis). The callers update positions
+    with the trapezoidal rule q1 = q0 + h/2 (v0 + v1), as the vehicle and bridge FMUs do (the contact
+    step's position-level terms assume it)."""
     Y, m_inv = free_wheelset(n_ws)
     v_free = v + H * f_ext * np.tile(m_inv, (n_ws, 1))
     memory = {} if previous is None else dict(previously_loaded=previous.loaded, previous_state=previous.state)
@@ -93,8 +95,9 @@ def test_resting_wheelset_carries_its_weight_exactly(speed, geometry):
     f = weight(1e5)
     res = None
     for _ in range(50):
+        v_old = v
         res, v = step(solver, q, v, f, speed, previous=res)
-        q = q + H * v
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
         # total vertical wheel force = weight + axle load each step (LCP exact; measured ~1e-15 rel.)
         assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-10)
         assert res.lcp_residual < 1e-12
@@ -117,8 +120,9 @@ def test_lifted_wheelset_separates(geometry):
     f[0, 2] += 2.0 * MASS * GRAVITY                              # net upward load of m g
     res = None
     for i in range(20):
+        v_old = v
         res, v = step(solver, q, v, f, 50.0, previous=res)
-        q = q + H * v
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
         assert np.all(res.normal_force_N == 0.0)
         lifted = res.normal_gap_end_m[0, :, 0] > LIFTOFF_GAP_M
         assert np.all(res.state[0][lifted] == SEPARATED) and np.all(res.state[0][~lifted] == TREAD)
@@ -133,29 +137,36 @@ def test_lifted_wheelset_separates(geometry):
 
 @pytest.mark.parametrize("restitution", [0.0, 1.0])
 def test_dropped_wheelset_lands_through_the_solver(restitution, geometry):
-    # dropped from 2 mm at rest (V = 0): e = 0 lands and stays (no upward velocity, no penetration),
-    # e = 1 leaves with the impact speed (Newton's law at velocity level, exact to LCP precision)
+    # dropped from 2 mm at rest (V = 0), fixed 1 ms steps without event localisation (the callers'
+    # contact.stepping.advance localises the impact; here the impact step is a whole step): e = 1 leaves
+    # with the impact speed (Newton's law at velocity level, exact to LCP precision); e = 0 stops, never
+    # separates again, and the penetration the trapezoidal impact step leaves (h/2 of the approach,
+    # <= 0.1 mm here) is removed geometrically at gamma/h: upward speed at most gamma v_impact / 2
     solver = ContactStepSolver(geometry, 0.3, restitution)
-    q, v = np.zeros((1, 6)), np.zeros((1, 6))
-    q[0, 2] = 0.002
+    q, v = resting_position(geometry), np.zeros((1, 6))
+    q[0, 2] += 0.002
     f = weight()
-    impact = None
+    impact, res = None, None
     for i in range(120):
         v_before = v.copy()
-        res, v = step(solver, q, v, f, 0.0)
-        q = q + H * v
+        v_old = v
+        res, v = step(solver, q, v, f, 0.0, previous=res)
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
         if impact is None and res.normal_impulse_Ns.sum() > 0:
             impact = (v_before[0, 2], v[0, 2])
+            assert np.all(res.impact_impulse_Ns > 0.0)          # reported as an impact
             if restitution == 1.0:
                 break
-        if impact is not None and restitution == 0.0:
-            assert v[0, 2] <= 1e-12 and res.normal_gap_m[0, :, 0].min() >= -1e-12
+        elif impact is not None and restitution == 0.0:
+            assert np.all(res.state > 0) and np.all(res.impact_impulse_Ns == 0.0)
+            assert v[0, 2] <= GAP_RECOVERY_RATE * -impact[0] / 2 + 1e-9
     assert impact is not None and impact[0] < -0.15              # ~ sqrt(2 g 2 mm) = 0.198 m/s
     if restitution == 1.0:
         assert impact[1] == pytest.approx(-impact[0], rel=1e-9)
     else:
         assert impact[1] == pytest.approx(0.0, abs=1e-12)
-        assert res.P_N.sum() == pytest.approx(MASS * GRAVITY, rel=1e-9)
+        assert res.P_N.sum() == pytest.approx(MASS * GRAVITY, rel=1e-6)
+        assert abs(res.normal_gap_m[0, :, 0]).max() < 1e-8              # back on the rail
 
 
 def two_point_position():
@@ -176,8 +187,9 @@ def test_two_point_contact_when_pushed_into_the_flange():
     f[0, 1] = 3e4                                                 # lateral load to the left
     v = np.zeros((1, 6))
     for _ in range(30):
+        v_old = v
         res, v = step(solver, q, v, f, 0.0)
-        q = q + H * v
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
     assert res.state[0, 0] == TWO_POINT and res.state[0, 1] == TREAD
     N = res.normal_force_N[0]
     assert N[0, 0] > 0 and N[0, 1] > 0 and N[1, 0] > 0 and N[1, 1] == 0.0
@@ -200,18 +212,19 @@ def test_real_profiles_slide_onto_the_flange_root():
     f[0, 1] = 4e4
     res = None
     for _ in range(150):
+        v_old = v
         res, v = step(solver, q, v, f, 0.0, previous=res)
-        q = q + H * v
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
     assert res.state[0, 0] in (TREAD, TWO_POINT) and res.state[0, 1] == TREAD
     # stopped within 0.2 mm of the geometry's flange-contact onset (rigid-equilibrium value ~6.26 mm;
     # measured 6.17 mm, flange 30 um clear, tread at 0.47 rad), far from flange climb
     assert abs(q[0, 1] - geo.flange_contact_onset_m(+1)) < 2e-4 and q[0, 1] < geo.flange_climb_lateral_m
     loaded = res.normal_force_N[0, 0] > 0
     assert np.max(res.contact_angle_rad[0, 0][loaded]) > 0.4
-    # the rails carry the loads, up to the wheelset's residual creep (0.2 mm/s under the velocity-
-    # proportional creep law at standstill, measured 2e-5 relative) and the nm-level gap correction (3e-6)
-    assert res.Q_N.sum() == pytest.approx(-f[0, 1], rel=1e-4)
-    assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-5)
+    # the rails carry the loads, up to the wheelset's residual lateral motion (under the velocity-
+    # proportional creep law at standstill it still settles: measured 0.6 % at 150 ms)
+    assert res.Q_N.sum() == pytest.approx(-f[0, 1], rel=1e-2)
+    assert res.P_N.sum() == pytest.approx(-f[0, 2], rel=1e-2)
     assert res.contact_force_track_N[0, 0, :, 1][loaded].min() < 0.0
     # the loaded gaps are held on the rail at position level (measured: within 2 nm)
     assert np.abs(res.normal_gap_m[res.normal_force_N > 0]).max() < 1e-7
@@ -227,8 +240,9 @@ def spin_run(speed, implicit, steps=300):
     f = weight(1.2e5)
     slip, pitch_rate = [], []
     for _ in range(steps):
+        v_old = v
         res, v = step(solver, q, v, f, speed)
-        q = q + H * v
+        q = q + 0.5 * H * (v_old + v)          # trapezoidal, as the FMUs
         slip.append(v[0, 0] - R0 * v[0, 4])
         pitch_rate.append(v[0, 4])
     return np.array(slip), np.array(pitch_rate), res
@@ -337,7 +351,7 @@ def normal_rows(q):
 
 
 # --- drift correction of persistent contacts (``previously_loaded``): a wheelset left hovering above its
-# rails while loaded is let down geometrically, g_{n+1} = (1 - gamma) g_n with gamma = 0.34 (closed form for the rigid
+# rails while loaded is let down geometrically, g_{n+1} = (1 - gamma/2) g_n with gamma = 0.34 (closed form for the rigid
 # wheelset on the cone stand-in, whose gap is linear in z), instead of falling freely; a persistent
 # contact that separates gets no pull; without the flag nothing changes.
 GAMMA = GAP_RECOVERY_RATE        # ContactStepSolver's default penetration_recovery
@@ -351,6 +365,9 @@ def _solve(solver, q, v, f, loaded):
 
 
 def test_a_hovering_loaded_wheelset_is_let_down_geometrically():
+    # trapezoidal positions: g_{n+1} = g_n + h/2 (gdot_n + gdot_{n+1}) with gdot_{n+1} = -gamma g_n / h
+    # - min(gdot_n, 0) for a persistent contact: the first step gives exactly (1 - gamma/2) g_0, then the
+    # gap decays monotonically, at least as 0.87^n (measured 0.83-0.86 per step), never below the rail
     solver = ContactStepSolver(ConeFlangeGeometry(), 0.0)
     q, v, f = np.zeros((1, 6)), np.zeros((1, 6)), weight()
     q[0, 2] = HOVER_M
@@ -359,12 +376,16 @@ def test_a_hovering_loaded_wheelset_is_let_down_geometrically():
         res = _solve(solver, q, v, f, TREADS)
         assert np.all(res.state == TREAD)
         gap = res.normal_gap_m[0, :, 0]
-        # loaded treads end the step approaching at exactly gamma g / h
-        np.testing.assert_allclose(res.normal_gap_velocity_end_mps[0, :, 0], -GAMMA * gap / H, rtol=1e-8)
+        gdot_pre = v[0, 2] * cos_tread
+        # loaded treads end the step at exactly -gamma g / h - min(gdot_pre, 0)
+        np.testing.assert_allclose(res.normal_gap_velocity_end_mps[0, :, 0],
+                                   -GAMMA * gap / H - min(gdot_pre, 0.0), rtol=1e-8, atol=1e-15)
+        z_before = q[0, 2]
+        q = q + 0.5 * H * (v + res.velocity_end)
         v = res.velocity_end
-        q = q + H * v
-        assert q[0, 2] == pytest.approx(HOVER_M * (1 - GAMMA) ** n, rel=1e-9)
-    assert gap[0] == pytest.approx(HOVER_M * (1 - GAMMA) ** 39 * cos_tread, rel=1e-9)
+        if n == 1:
+            assert q[0, 2] == pytest.approx(HOVER_M * (1 - GAMMA / 2), rel=1e-8)
+        assert 0.0 < q[0, 2] < z_before and q[0, 2] <= HOVER_M * 0.87 ** n
 
 
 def test_without_the_flag_the_hovering_wheelset_falls_freely():

@@ -540,7 +540,8 @@ def test_owned_fmu_parameters_match_what_the_master_sets():
     from orchestrator.scenario import MASTER_OWNED_FMU_PARAMETERS, demo_scenario
 
     scenario = demo_scenario()
-    scenario.vehicle.parameter_file = "x.toml"          # the master then also sets vehicle_file
+    from vehicle_fmu.params import DEFAULT_VEHICLE_FILE
+    scenario.vehicle.parameter_file = str(DEFAULT_VEHICLE_FILE)    # the master then also sets vehicle_file
     assert set(vehicle_start_values(scenario)) == set(MASTER_OWNED_FMU_PARAMETERS["vehicle"])
     assert set(bridge_start_values(scenario)) == set(MASTER_OWNED_FMU_PARAMETERS["bridge"])
 

@@ -185,7 +185,7 @@ def test_facade_value_vector_matches_getters_and_follows_inputs_and_state():
     s.setup_experiment(0.0)
     s.exit_initialization_mode()
     outs = [v.value_reference for v in s.vars.values() if isinstance(v, Real) and v.causality.name == "output"]
-    assert len(outs) == 5 + 6 * 8 + 4 * 6 * 3 + 4 + 576
+    assert len(outs) == 5 + 7 * 8 + 4 * 6 * 3 + 4 + 576
     ins = [vr[f"wheelset_{a}[{k}]"] for k in range(1, 5) for a in ("force_x", "force_y", "force_z", "moment_x",
                                                                   "moment_y", "moment_z")]
     acc = [vr[f"ground_acc_{a}"] for a in "xyz"]

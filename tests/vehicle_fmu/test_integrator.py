@@ -100,6 +100,7 @@ class _CoupledOnRigidRails:
         memory = (dict(previously_loaded=sim.state.wheels.loaded_points,
                        previous_state=self.contact_state.reshape(4, 2)) if self.last is None
                   else dict(previously_loaded=self.last.loaded, previous_state=self.last.state))
+        memory["previous_loads"] = sim.state.wheelset_loads            # the loads set in the last step
         self.last = self.solver.solve(sim.wheelset_positions(), sim.wheelset_velocities(), v_free, Y,
                                       sim.track.speed, dt, **memory)
         sim.do_step(dt, self.last.wheelset_loads)

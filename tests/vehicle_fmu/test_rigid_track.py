@@ -66,11 +66,11 @@ def test_curving_with_cant(crh380a, geometry_043, speed):
 
 @pytest.mark.parametrize("restitution", [0.0, 0.5])
 def test_lifted_wheelset_impact(crh380a, geometry_043, restitution):
-    """Wheelset 1 lifted 3 mm and released on straight track. With e = 0 it lands without bounce: after
-    the impact its vertical velocity is never upward (1e-9 m/s), it is at rest in contact within 10 ms,
-    stays in contact and on the rail (|z| < 1 µm; the Moreau-Jean index set closes a contact on its
-    predicted gap, the position projection then puts the wheelset onto the rail). With e = 0.5 it
-    rebounds at e times the impact speed within 5 % (control: the test can fail)."""
+    """Wheelset 1 lifted 3 mm and released on straight track. With e = 0 it lands without bounce (upward
+    velocity < 2 mm/s against a 0.65 m/s impact), it is at rest in contact within 20 ms, stays in contact
+    and on the rail (the impact is localised by contact.stepping.advance; the persistent contact is held
+    at position level). With e = 0.5 it rebounds at e times the impact speed at the localised impact
+    time within 1 % (control: the test can fail)."""
     sim = _sim(crh380a, geometry_043, curve_radius=0.0, restitution_coefficient=restitution)
     iz = dof(WHEELSET_BODIES[0], "z")
     sim.state.q[iz] = 0.003
@@ -98,11 +98,14 @@ def test_lifted_wheelset_impact(crh380a, geometry_043, restitution):
     assert landed_at is not None and abs((landed_at + 1) * 1e-3 - t_fall) <= 2e-3
     vz, states, z = np.array(vz), np.array(states), np.array(z)
     if restitution == 0.0:
-        assert np.max(vz) < 1e-9
-        assert np.all(np.abs(vz[20:]) < 1e-6) and np.all(states > 0)
-        # on the rail: the rise of the contact's own gap function at this position (the tread gap is
-        # smoothed over the contact-point jump next to y = 0: a few um above the exact rise)
-        assert np.max(np.abs(z[20:] - z[-1])) < 1e-7 and abs(z[-1]) < 5e-6
+        # no bounce: the only upward motion is the geometric removal of the few-um penetration of the
+        # localised impact step (measured 1.0 mm/s once, against the 0.65 m/s impact)
+        assert np.max(vz) < 2e-3
+        # the geometric correction leaves a decaying alternation of the normal velocity (measured
+        # 2e-4 m/s after 20 ms, 1e-12 after 100 ms)
+        assert np.all(np.abs(vz[20:]) < 1e-3) and np.all(np.abs(vz[100:]) < 1e-9) and np.all(states > 0)
+        # back on the rail (within 1 um from 20 ms on, to 1e-9 m at the end)
+        assert np.max(np.abs(z[20:] - z[-1])) < 1e-6 and abs(z[-1]) < 1e-9
     else:
         # Newton's law at the localised impact time: the approach velocity extrapolated from the last
         # free step to the impact (v_imp = v_before + a (t_imp - t_step)), reversed times e, then
