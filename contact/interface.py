@@ -151,6 +151,7 @@ class ContactStepSolver:
         self.liftoff_gap_m = require_in_range("liftoff_gap_m", liftoff_gap_m, 0.0, 1e-3, unit="m")
         self.impact_speed_mps = require_in_range("impact_speed_mps", impact_speed_mps, 0.0, 1.0, unit="m/s")
         self._kalker = KalkerTable(self.nu)
+        self.steps_solved = self.passes_solved = 0      # statistics: passes per step (see solve)
         self._params = np.array([self.nominal_radius_m, self.mu, self.restitution,
                                  compliance_sum(self.E_Pa, self.nu), self.G_Pa, self.min_creep_speed_mps,
                                  self.creep_iterations, self.implicit_creep, self.lcp_fallback,
@@ -230,7 +231,7 @@ class ContactStepSolver:
             if f_prev.shape != (6 * n_ws,) or not np.isfinite(f_prev).all():
                 raise InputError(f"previous_loads must be finite with shape (n_wheelsets, 6) = ({n_ws}, 6)")
             v_pred = free_rel_vel + (Y @ f_prev).reshape(n_ws, 6)
-        for _ in range(_MIDPOINT_PASSES):
+        for n_pass in range(1, _MIDPOINT_PASSES + 1):
             # the mid-step position (rows, frames) and the end (discrete gradient) predicted with v_pred; a
             # step whose end velocity moves the predicted lateral/roll displacement by more than
             # _MIDPOINT_TOLERANCE_M is solved again with its own end velocity (contact forces changing fast)
@@ -244,6 +245,8 @@ class ContactStepSolver:
             if miss <= _MIDPOINT_TOLERANCE_M:
                 break
             v_pred = v_end
+        self.steps_solved += 1
+        self.passes_solved += n_pass
         point, active, state, wheel_force, wheelset, impact, residual, method, status = out
         if status:
             if status in _INPUT_ERRORS:
