@@ -68,6 +68,12 @@ GAP_RECOVERY_RATE = 0.34
 LIFTOFF_GAP_M = 1e-5
 #: a newly loaded point approaching faster than this (m/s) is an impact: its impulse is reported as such
 IMPACT_SPEED_MPS = 1e-3
+#: a persistent (loaded) point whose start velocity approaches along this step's row faster than this
+#: (m/s) is an impact too (Newton's law with e; its impulse reported): the rail path or the contact normal
+#: has a kink that the wheel meets at speed (e.g. a deck end: V times the deck's end rotation, ~20 mm/s
+#: at 300 km/h); slower approaches (the contact point rolling over a rounded contact-point jump) are
+#: absorbed geometrically
+IMPACT_SPEED_PERSISTENT_MPS = 1e-2
 SEPARATED, TREAD, FLANGE, TWO_POINT = 0, 1, 2, 3
 
 
@@ -130,7 +136,8 @@ class ContactStepSolver:
     def __init__(self, geometry, friction_coefficient=0.3, restitution_coefficient=0.0, *,
                  E_Pa=2.1e11, nu=0.3, G_Pa=None, min_creep_speed_mps=1.0, creep_iterations=2,
                  implicit_creep=True, lcp_fallback=True, penetration_recovery=GAP_RECOVERY_RATE, max_sweeps=6,
-                 liftoff_gap_m=LIFTOFF_GAP_M, impact_speed_mps=IMPACT_SPEED_MPS):
+                 liftoff_gap_m=LIFTOFF_GAP_M, impact_speed_mps=IMPACT_SPEED_MPS,
+                 impact_speed_persistent_mps=IMPACT_SPEED_PERSISTENT_MPS):
         if not hasattr(geometry, "query"):
             raise InputError("geometry must provide query(dy, droll) (contact.geometry.WheelsetGeometry)")
         self.geometry = geometry
@@ -150,13 +157,15 @@ class ContactStepSolver:
         self.penetration_recovery = require_in_range("penetration_recovery", penetration_recovery, 0.0, 1.0)
         self.liftoff_gap_m = require_in_range("liftoff_gap_m", liftoff_gap_m, 0.0, 1e-3, unit="m")
         self.impact_speed_mps = require_in_range("impact_speed_mps", impact_speed_mps, 0.0, 1.0, unit="m/s")
+        self.impact_speed_persistent_mps = require_in_range(
+            "impact_speed_persistent_mps", impact_speed_persistent_mps, 0.0, 10.0, unit="m/s")
         self._kalker = KalkerTable(self.nu)
         self.steps_solved = self.passes_solved = 0      # statistics: passes per step (see solve)
         self._params = np.array([self.nominal_radius_m, self.mu, self.restitution,
                                  compliance_sum(self.E_Pa, self.nu), self.G_Pa, self.min_creep_speed_mps,
                                  self.creep_iterations, self.implicit_creep, self.lcp_fallback,
                                  self.penetration_recovery, self.max_sweeps, self.liftoff_gap_m,
-                                 self.impact_speed_mps], dtype=float)
+                                 self.impact_speed_mps, self.impact_speed_persistent_mps], dtype=float)
 
     def _kernel(self, rel_pos, mid, end, rel_vel, free_rel_vel, Y, V, h, persist, prev_state):
         """One pass of the compiled step with one table query at the start, mid and end positions."""
@@ -282,9 +291,13 @@ _INPUT_ERRORS = {_NON_FINITE_VEL: "rel_vel must be finite", _NON_FINITE_FREE: "f
  _COL_B, _COL_GAP_END, _N_POINT_COLUMNS) = (0, 1, 2, 5, 8, 9, 10, 11, 12, 15, 16, 17, 18)
 # layout of the parameter vector handed to the kernel
 (_R0, _MU, _E, _KSUM, _G, _VMIN, _ITER, _IMPLICIT, _FALLBACK, _RECOVERY, _SWEEPS, _LIFTOFF_GAP,
- _IMPACT_SPEED) = range(13)
+ _IMPACT_SPEED, _IMPACT_SPEED_PERSISTENT) = range(14)
 #: a persistent contact whose gap has opened beyond this (m) is treated as any other candidate
 _PERSIST_MAX_GAP_M = 1e-3
+#: share of a persistent contact's slow approach velocity (below IMPACT_SPEED_PERSISTENT_MPS) cancelled
+#: in the step on top of the gap correction: 1 would carry none of it into the rail but leaves an
+#: alternating normal velocity; 0.5 halves the penetration and the alternation decays within a few steps
+_APPROACH_SHARE = 0.5
 #: metric of the discrete gradient: roll scaled by half the contact-point spacing (m / rad)
 _ROLL_LEVER_M = 0.75
 
@@ -417,7 +430,8 @@ def _step(fields, has_rolling_curvature, rel_pos, mid_pos, end_pos, rel_vel, fre
         for j in range(6):
             gdot_pre[c] += jac[c, 3, j] * rel_vel[k, j]
             gdot_free[c] += jac[c, 3, j] * free_rel_vel[k, j]
-        pers[c] = valid[c] and persist[c] and gap[c] < _PERSIST_MAX_GAP_M
+        pers[c] = (valid[c] and persist[c] and gap[c] < _PERSIST_MAX_GAP_M
+                   and gdot_pre[c] >= -params[_IMPACT_SPEED_PERSISTENT])
         active[c] = valid[c] and (gap[c] <= 0.0 or gap[c] + h * gdot_free[c] <= 0.0 or pers[c])
 
     act = np.flatnonzero(active)
@@ -442,10 +456,10 @@ def _step(fields, has_rolling_curvature, rel_pos, mid_pos, end_pos, rel_vel, fre
             if pers[act[i]]:
                 # persistent contact: held on the rail at position level. The end gap of the trapezoidal
                 # update is g + h/2 (gdot_pre + gdot_end): gdot_end = -gamma g / h (either sign of g), and
-                # where the start velocity approaches along this step's row (the contact point ran over a
-                # kink of the gap, or the rail moved) also -gdot_pre, so that half of it is not carried
-                # into the rail; no restitution (it is not an impact)
-                recovery[i] = params[_RECOVERY] * g / h + min(b_pre[i], 0.0)
+                # where the start velocity approaches slowly along this step's row (the contact point ran
+                # over a rounded kink of the gap) also -_APPROACH_SHARE gdot_pre, so that less of it is
+                # carried into the rail; no restitution (it is not an impact)
+                recovery[i] = params[_RECOVERY] * g / h + _APPROACH_SHARE * min(b_pre[i], 0.0)
                 b_pre[i] = 0.0
             else:
                 # newly closing: Newton's law -e gdot_pre; only a penetration is pushed out

@@ -214,12 +214,20 @@ class Timing:
                 "rollbacks": self.rollbacks}
 
 
+#: the paper's instantaneous running-safety indices (Q/P, dP/P) are taken from the wheel forces averaged
+#: over this window (s; the current coupling step and the previous ones within it; the coupling step if
+#: longer): with rigid contact the forces of a fraction of a millisecond (impacts, a wheel unloaded for
+#: 0.3 ms at a deck end's change of slope) have no limit as h -> 0; averaged over 1 ms the indices converge
+SAFETY_INDEX_WINDOW_S = 1e-3
+
+
 class StepSums:
     """Impulses of one coupling step summed over its sub-steps (event localisation), per wheel: all of
     them, and those of the wheel's impact sub-steps (:attr:`contact.interface.ContactStepResult.impact`)
     with their duration. The row's forces are step averages (impulse / h); the running-safety indices
-    take the forces outside the impact sub-steps, (sum - impact) / (h - t_impact), so that they do not
-    scale with 1/h; the impact itself is reported as its impulse (N s)."""
+    take the forces outside the impact sub-steps over :data:`SAFETY_INDEX_WINDOW_S`, (sum - impact) /
+    (window - t_impact), so that they do not scale with 1/h; the impact itself is reported as its
+    impulse (N s)."""
 
     def __init__(self, n_wheels):
         self.n = n_wheels
@@ -252,6 +260,18 @@ class StepSums:
             self.impact[hit] += np.asarray(result.impact_impulse_Ns, dtype=float).reshape(-1)[hit]
             self.impact_Q[hit] += Q[hit] * dt
             self.impact_P[hit] += P[hit] * dt
+
+    @staticmethod
+    def combined(parts):
+        """One StepSums of consecutive steps (their sums added)."""
+        if len(parts) == 1:
+            return parts[0]
+        c = parts[0].copy()
+        for p in parts[1:]:
+            c.duration += p.duration
+            for name in ("normal", "Q", "P", "impact_time", "impact", "impact_Q", "impact_P"):
+                setattr(c, name, getattr(c, name) + getattr(p, name))
+        return c
 
     def average(self):
         """Step-average (N, Q, P) per wheel (N)."""
@@ -486,6 +506,7 @@ class VehicleBridgeSystem(CoupledSystem):
         self.loaded_points = np.zeros((n, 2, 2), dtype=bool)    # contact memory: loaded in the last step
         self.previous_loads = None                              # and its loads (None: none yet)
         self.sums = StepSums(2 * n)
+        self.window = []                # StepSums of the previous coupling steps within the index window
         self.last_rel_pos = np.zeros((n, 6))
         self.carbody = np.zeros(len(CARBODY_OUTPUTS) * self.n_cars)
         self.midspan = np.zeros(len(MIDSPAN_OUTPUTS))
@@ -513,8 +534,14 @@ class VehicleBridgeSystem(CoupledSystem):
         a_g = self.ground_acceleration(t_mid)
         positions = self.layout.deck_positions(t_mid)
         on_deck = positions >= 0.0
-        d_end = (self.bridge.rail_displacement(self.layout.deck_positions(self.time + dt))
-                 if on_deck.any() else None)
+        start, end = self.layout.deck_positions(self.time), self.layout.deck_positions(self.time + dt)
+        moving_rails = on_deck.any() or (start >= 0.0).any() or (end >= 0.0).any()
+        if moving_rails:
+            # the rails under the wheels at the step's start and end positions (bridge state frozen):
+            # positions relative to the rail at the wheel's own start position, and the convective rail
+            # velocity as the secant over the step (exact over a deck end's change of slope)
+            d_start = self.bridge.rail_displacement(start)
+            d_end = self.bridge.rail_displacement(end)
         self.bridge.set_inputs(positions, a_g)
         parts = []
         for vehicle, rotation in zip(self.vehicles, self._rot_vehicle):
@@ -530,12 +557,13 @@ class VehicleBridgeSystem(CoupledSystem):
         c1 = time.perf_counter()
 
         convective = np.zeros(3 * n)
-        if d_end is not None:
+        if moving_rails:
             # the rail under a moving wheel: d/dt d_r(s(t), t) = ∂d_r/∂t + V ∂d_r/∂s, the convective
-            # part from the displacement along the path over the second half step (state frozen)
-            convective = (d_end - d_r) / (0.5 * dt)
+            # part as the secant of the displacement along the path over the step (state frozen)
+            convective = (d_end - d_start) / dt
             v_r = v_r + convective
             v_rf = v_rf + convective
+            d_r = d_start
         T = self.T
         rel_pos = (q - T @ d_r).reshape(n, 6)
         rel_vel = (v - T @ v_r).reshape(n, 6)
@@ -575,7 +603,13 @@ class VehicleBridgeSystem(CoupledSystem):
         return self.contact_state
 
     def begin_coupling_step(self):
-        """Called by the run loop before each coupling step: the step's impulse sums start from zero."""
+        """Called by the run loop before each coupling step: the finished step's impulse sums join the
+        window of the running-safety indices (:data:`SAFETY_INDEX_WINDOW_S`), the new step's start from
+        zero."""
+        if self.sums.duration > 0.0:
+            self.window.append(self.sums.copy())
+            while sum(w.duration for w in self.window) > SAFETY_INDEX_WINDOW_S - self.h + 1e-12:
+                self.window.pop(0)
         self.sums.reset()
 
     # -- rollback ---------------------------------------------------------------------------------
@@ -634,7 +668,7 @@ class VehicleBridgeSystem(CoupledSystem):
         angle = np.where(N[..., 1] > N[..., 0], angle[..., 1], angle[..., 0]).reshape(-1)
         gap[~np.isfinite(gap)] = np.nan
         normal, Q, P = sums.average()
-        Q_r, P_r = sums.regular()
+        Q_r, P_r = StepSums.combined(self.window + [sums]).regular()
         with np.errstate(invalid="ignore"):
             q_over_p = np.asarray(derailment_factor(np.nan_to_num(Q_r), np.nan_to_num(P_r)), dtype=float)
             offload = np.asarray(offload_factor(np.nan_to_num(P_r), self.static_wheel_load), dtype=float)
