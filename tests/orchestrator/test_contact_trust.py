@@ -1,0 +1,110 @@
+"""Trustworthy contact in the coupled master (issue 10), on a real record (PEER NGA-West2 RSN753, read from
+../shared), in process (orchestrator.monolithic: the master on the FMUs' numerical cores, identical to
+the co-simulation, test_monolithic.py).
+
+Oracles, none recorded from the code:
+* two modes, one algorithm: the master's coupled contact with the bridge out of reach and the vehicle's
+  own rigid_track mode fed the same ground acceleration give the same lift-offs (wheels, times within the
+  event tolerance) and car-body peaks within 1 % (the same contact step and event localisation,
+  contact.stepping.advance, run by two callers);
+* weak shaking cannot lift a wheel: RSN753 at 0.1 g (0.07 g vertical), the coach crossing the bridge:
+  no lift-off at h = 1, 0.5 and 0.25 ms (the first-wave code counted 0 / 18 / 69), the loaded gaps stay
+  within 0.1 um (99.9 %), and the running-safety indices agree within 5 % across h;
+* strong shaking converges: RSN753 at 1 g on the embankment, the lift-off count, total flight time and
+  peak Q/P as h halves (measured 17 / 21 / 21 lift-offs, 622.7 / 631.0 / 632.0 ms, Q/P 2.324 / 2.321 /
+  2.326 over 4.5 s; here a 3-s window).
+Full-length numbers: examples/contact_trust.py (README, "Contact you can trust").
+"""
+import tempfile
+
+import numpy as np
+import pytest
+
+from orchestrator.coupling import advance
+from orchestrator.monolithic import monolithic_system, run_monolithic
+from orchestrator.scenario import scenario_from_dict
+
+pytestmark = pytest.mark.slow
+
+
+def rsn753(records, pga_g, h, duration, on_bridge):
+    d = {"simulation": {"duration": duration, "coupling_step": h, "event_tolerance": min(1e-4, h / 2)},
+         "vehicle": {"speed_kmh": 300.0}, "track": {"curve_radius": 10000.0},
+         "bridge": ({"span_length": 32.0, "entry_time": "strongest_shaking"} if on_bridge
+                    else {"position": 100000.0}),
+         "ground_motion": {"source": "records", "h1": str(records / "RSN753_LOMAP_CLS000-hor1.AT2"),
+                           "h2": str(records / "RSN753_LOMAP_CLS090-hor2.AT2"),
+                           "v": str(records / "RSN753_LOMAP_CLS-UP.AT2"), "azimuth_deg": 90.0, "align": "pad",
+                           "scale_pga_g": pga_g, "scale_component": "horizontal", "dt_s": 0.001}}
+    if not on_bridge:
+        d["vehicle"]["start_position"] = 0.0
+    return scenario_from_dict(d)
+
+
+@pytest.fixture(scope="module")
+def records(ground_motion_dir):
+    return ground_motion_dir
+
+
+def liftoffs(outcome):
+    return [(e["time"], e["wheel"]) for e in outcome.events if e["kind"] == "liftoff"]
+
+
+def test_master_and_rigid_track_mode_agree(records):
+    """0.6 g on the embankment, 4.2 s (two wheels lift at 3.92 s): same lift-offs, same peaks."""
+    from vehicle_fmu.model import RIGID_TRACK, VehicleSimulator
+    from vehicle_fmu.params import load_vehicle
+    h, duration = 1e-3, 4.2
+    sc = rsn753(records, 0.6, h, duration, on_bridge=False)
+    gm = sc.build_ground_motion()
+    system = monolithic_system(sc, gm)
+    master_lifts, master_acc = [], 0.0
+    for _ in range(int(round(duration / h))):
+        system.begin_coupling_step()
+        for e in advance(system, h, sc.simulation.event_tolerance):
+            if e.old_state > 0 and e.new_state == 0:
+                master_lifts.append((e.time, e.contact + 1))
+        master_acc = max(master_acc, abs(float(system.carbody[0])))
+    rotation = system._rot_vehicle[0]
+    sim = VehicleSimulator(load_vehicle(None), speed=sc.vehicle.speed, curve_radius=sc.track.curve_radius,
+                           contact_mode=RIGID_TRACK, event_tolerance=sc.simulation.event_tolerance)
+    rigid_lifts, rigid_acc = [], 0.0
+    for i in range(int(round(duration / h))):
+        sim.state.ground_acc[:] = rotation @ np.asarray(gm.at(i * h + 0.5 * h), dtype=float)
+        rigid_acc = max(rigid_acc, abs(float(sim.carbody_acceleration()[1])))  # read before the step,
+        sim.do_step(h)                                                          # as the master does
+        rigid_lifts += [(e.time, e.contact + 1) for e in sim.last_events if e.old_state > 0 and e.new_state == 0]
+    assert len(master_lifts) >= 1 and len(master_lifts) == len(rigid_lifts)
+    for (tm, wm), (tr, wr) in zip(master_lifts, rigid_lifts):
+        assert wm == wr and abs(tm - tr) <= sc.simulation.event_tolerance
+    assert master_acc == pytest.approx(rigid_acc, rel=0.01)
+
+
+def test_weak_shaking_lifts_no_wheel_at_any_step(records):
+    """0.1 g, the coach crossing the bridge (2.7-3.4 s): no lift-off, peak indices within 5 % across h."""
+    peaks = []
+    for h in (1e-3, 5e-4, 2.5e-4):
+        out = run_monolithic(rsn753(records, 0.1, h, 3.6, on_bridge=True), tempfile.mkdtemp(), progress=False)
+        assert liftoffs(out) == [], h
+        assert out.summary["flight_statistics"]["count"] == 0
+        p = out.summary["peaks"]
+        peaks.append((p["derailment_factor"]["value"], p["offload_factor"]["value"]))
+        assert out.summary["verdict"] == "safe"
+    peaks = np.array(peaks)
+    assert np.all(np.ptp(peaks, axis=0) <= 0.05 * peaks.max(axis=0))       # measured 0.3 % and 3 %
+
+
+def test_strong_shaking_converges_as_h_halves(records):
+    """1.0 g on the embankment, 3 s: lift-off count, total flight time and peak Q/P converge: the
+    successive differences shrink (measured 4.5-s window: flight time 622.7 / 631.0 / 632.0 ms)."""
+    results = []
+    for h in (1e-3, 5e-4, 2.5e-4):
+        out = run_monolithic(rsn753(records, 1.0, h, 3.0, on_bridge=False), tempfile.mkdtemp(), progress=False)
+        fs = out.summary["flight_statistics"]
+        results.append((len(liftoffs(out)), fs["total_duration_s"], out.summary["peaks"]["derailment_factor"]["value"]))
+    n, total, qp = (np.array(x, dtype=float) for x in zip(*results))
+    assert n.min() >= 4 and total.min() > 0.05                 # real flights: tens of ms
+    assert abs(total[2] - total[1]) < abs(total[1] - total[0]) + 1e-3
+    assert abs(total[2] - total[1]) < 0.02 * total[2]
+    assert abs(n[2] - n[1]) <= 2
+    assert np.ptp(qp) < 0.02 * qp.max()
