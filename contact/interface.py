@@ -169,8 +169,8 @@ class ContactStepSolver:
 
     def _kernel(self, rel_pos, mid, end, rel_vel, free_rel_vel, Y, V, h, persist, prev_state):
         """One pass of the compiled step with one table query at the start, mid and end positions."""
-        geo = self.geometry.query(np.r_[rel_pos[:, 1], mid[:, 1], end[:, 1]],
-                                  np.r_[rel_pos[:, 3], mid[:, 3], end[:, 3]])
+        stacked = np.concatenate((rel_pos, mid, end))          # (3 n_ws, 6)
+        geo = self.geometry.query(stacked[:, 1], stacked[:, 3])
         rolling_curvature = getattr(geo, "wheel_curvature_rolling_1pm", None)
         slope_y = getattr(geo, "vertical_gap_slope_lateral", None)
         if slope_y is None:

@@ -146,6 +146,12 @@ class LineLayout:
         s = self.wheelset_arc(t) - self.bridge_start
         return np.where((s >= 0.0) & (s <= self.bridge_length), s, -1.0)
 
+    def touches_deck(self, t0, t1):
+        """Whether any wheelset is on the deck at some time in [t0, t1]."""
+        lo = self._arc0.min() + self.speed * t0 - self.bridge_start
+        hi = self._arc0.max() + self.speed * t1 - self.bridge_start
+        return hi >= 0.0 and lo <= self.bridge_length
+
     def vehicle_ground_rotation(self, car=0):
         """Rz(φ): track axes at the bridge start → the car's vehicle-FMU ground-fixed axes (tangent at
         the car body's start), φ = κ (s_bridge − s_carbody(0))."""
@@ -227,65 +233,65 @@ class StepSums:
     with their duration. The row's forces are step averages (impulse / h); the running-safety indices
     take the forces outside the impact sub-steps over :data:`SAFETY_INDEX_WINDOW_S`, (sum - impact) /
     (window - t_impact), so that they do not scale with 1/h; the impact itself is reported as its
-    impulse (N s)."""
+    impulse (N s). One array (rows :data:`ROWS`, N s or s per wheel) so that a copy is one array copy."""
+    ROWS = ("normal", "Q", "P", "impact_time", "impact", "impact_Q", "impact_P")
 
     def __init__(self, n_wheels):
-        self.n = n_wheels
-        self.reset()
+        self.data = np.zeros((len(self.ROWS), n_wheels))
+        self.duration = 0.0
+
+    def __getattr__(self, name):
+        rows = StepSums.ROWS
+        if name in rows:
+            return self.data[rows.index(name)]
+        raise AttributeError(name)
 
     def reset(self):
+        self.data[:] = 0.0
         self.duration = 0.0
-        self.normal, self.Q, self.P = (np.zeros(self.n) for _ in range(3))
-        self.impact_time = np.zeros(self.n)
-        self.impact, self.impact_Q, self.impact_P = (np.zeros(self.n) for _ in range(3))
 
     def copy(self):
         c = StepSums.__new__(StepSums)
-        c.n, c.duration = self.n, self.duration
-        for name in ("normal", "Q", "P", "impact_time", "impact", "impact_Q", "impact_P"):
-            setattr(c, name, getattr(self, name).copy())
+        c.data, c.duration = self.data.copy(), self.duration
         return c
 
     def add(self, result, dt):
-        N = np.asarray(result.normal_force_N, dtype=float).sum(axis=2).reshape(-1)
+        d = self.data
+        N = np.asarray(result.normal_force_N, dtype=float)
         Q = np.asarray(result.Q_N, dtype=float).reshape(-1)
         P = np.asarray(result.P_N, dtype=float).reshape(-1)
-        hit = np.asarray(result.impact, dtype=bool).reshape(-1)
         self.duration += dt
-        self.normal += N * dt
-        self.Q += Q * dt
-        self.P += P * dt
-        if hit.any():
-            self.impact_time[hit] += dt
-            self.impact[hit] += np.asarray(result.impact_impulse_Ns, dtype=float).reshape(-1)[hit]
-            self.impact_Q[hit] += Q[hit] * dt
-            self.impact_P[hit] += P[hit] * dt
+        d[0] += (N[..., 0] + N[..., 1]).reshape(-1) * dt
+        d[1] += Q * dt
+        d[2] += P * dt
+        impulse = np.asarray(result.impact_impulse_Ns, dtype=float).reshape(-1)
+        if impulse.any():
+            hit = impulse > 0.0
+            d[3, hit] += dt
+            d[4, hit] += impulse[hit]
+            d[5, hit] += Q[hit] * dt
+            d[6, hit] += P[hit] * dt
 
     @staticmethod
     def combined(parts):
         """One StepSums of consecutive steps (their sums added)."""
-        if len(parts) == 1:
-            return parts[0]
         c = parts[0].copy()
         for p in parts[1:]:
             c.duration += p.duration
-            for name in ("normal", "Q", "P", "impact_time", "impact", "impact_Q", "impact_P"):
-                setattr(c, name, getattr(c, name) + getattr(p, name))
+            c.data += p.data
         return c
 
     def average(self):
         """Step-average (N, Q, P) per wheel (N)."""
-        h = self.duration if self.duration > 0.0 else 1.0
-        return self.normal / h, self.Q / h, self.P / h
+        return self.data[:3] / (self.duration if self.duration > 0.0 else 1.0)
 
     def regular(self):
         """(Q, P) averaged over the step without the wheel's impact sub-steps (NaN where none is left)."""
-        rest = self.duration - self.impact_time
+        d = self.data
+        rest = self.duration - d[3]
         ok = rest > 1e-12 * max(self.duration, 1e-300)
         safe = np.where(ok, rest, 1.0)
-        Q = np.where(ok, (self.Q - self.impact_Q) / safe, np.nan)
-        P = np.where(ok, (self.P - self.impact_P) / safe, np.nan)
-        return Q, P
+        return np.where(ok, (d[1:3] - d[5:7]) / safe, np.nan)
 
 
 class _FmuModel:
@@ -534,9 +540,9 @@ class VehicleBridgeSystem(CoupledSystem):
         a_g = self.ground_acceleration(t_mid)
         positions = self.layout.deck_positions(t_mid)
         on_deck = positions >= 0.0
-        start, end = self.layout.deck_positions(self.time), self.layout.deck_positions(self.time + dt)
-        moving_rails = on_deck.any() or (start >= 0.0).any() or (end >= 0.0).any()
+        moving_rails = on_deck.any() or self.layout.touches_deck(self.time, self.time + dt)
         if moving_rails:
+            start, end = self.layout.deck_positions(self.time), self.layout.deck_positions(self.time + dt)
             # the rails under the wheels at the step's start and end positions (bridge state frozen):
             # positions relative to the rail at the wheel's own start position, and the convective rail
             # velocity as the secant over the step (exact over a deck end's change of slope)
@@ -656,9 +662,9 @@ class VehicleBridgeSystem(CoupledSystem):
     def wheel_quantities(self):
         """Per wheel (8 per car) over the last coupling step (:class:`StepSums`): step-average N, Q, P
         (impacts included: impulse / h), Q/P and ΔP/P̄ of the forces outside the wheel's impact sub-steps
-        (NaN if the whole step was an impact), the gap and contact angle of the last sub-step, the
-        state, and the impact impulse (N s)."""
-        from contact.safety import derailment_factor, offload_factor
+        over :data:`SAFETY_INDEX_WINDOW_S` (:func:`contact.safety.derailment_factor`, ``offload_factor``;
+        NaN if the window holds nothing else), the gap and contact angle of the last sub-step, the state,
+        and the impact impulse (N s)."""
         r, sums = self.last, self.sums
         g = np.asarray(r.normal_gap_end_m, dtype=float)
         gap = np.minimum(g[..., 0], g[..., 1]).reshape(-1)          # nan-propagating like np.min
@@ -666,15 +672,16 @@ class VehicleBridgeSystem(CoupledSystem):
         N = np.asarray(r.normal_force_N, dtype=float)
         angle = np.asarray(r.contact_angle_rad, dtype=float)
         angle = np.where(N[..., 1] > N[..., 0], angle[..., 1], angle[..., 0]).reshape(-1)
-        gap[~np.isfinite(gap)] = np.nan
         normal, Q, P = sums.average()
-        Q_r, P_r = StepSums.combined(self.window + [sums]).regular()
-        with np.errstate(invalid="ignore"):
-            q_over_p = np.asarray(derailment_factor(np.nan_to_num(Q_r), np.nan_to_num(P_r)), dtype=float)
-            offload = np.asarray(offload_factor(np.nan_to_num(P_r), self.static_wheel_load), dtype=float)
-        undefined = ~np.isfinite(P_r)
-        q_over_p[undefined] = np.nan
-        offload[undefined] = np.nan
+        Q_r, P_r = (StepSums.combined(self.window + [sums]) if self.window else sums).regular()
+        defined = np.isfinite(P_r)
+        Q_abs = np.abs(np.where(defined, Q_r, 0.0))
+        P_d = np.where(defined, P_r, 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q_over_p = np.where(P_d > 0.0, Q_abs / np.where(P_d > 0.0, P_d, 1.0), np.where(Q_abs > 0.0, np.inf, 0.0))
+        offload = (self.static_wheel_load - P_d) / self.static_wheel_load
+        q_over_p[~defined] = np.nan
+        offload[~defined] = np.nan
         return (normal, Q, P, q_over_p, offload, gap, angle, self.contact_state.astype(float), sums.impact.copy())
 
     def row(self):
