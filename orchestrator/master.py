@@ -379,6 +379,14 @@ class FmuBridge(_FmuModel):
             + [f"{name}[{k}]" for k in ks for name in ("load_force_y", "load_force_z", "load_moment_x")]
             + ["ground_acc_x", "ground_acc_y", "ground_acc_z"])
         self.g_positions = b.real_group(self.g_in.names[:n_points])
+        # spare load points (zero load) for the rail under the wheels at the step's start and end, read in
+        # one round trip when the FMU has 3 n of them
+        self.g_pair_positions = self.g_pair_disp = None
+        if 3 * n_points <= available:
+            spare = range(n_points + 1, 3 * n_points + 1)
+            self.g_pair_positions = b.real_group([f"load_position[{k}]" for k in spare])
+            self.g_pair_disp = b.real_group([f"{name}[{k}]" for name in ("rail_disp_y", "rail_disp_z", "rail_rot_x")
+                                             for k in spare])
 
     def set_inputs(self, positions, ground_acc):
         """Load positions (m on the deck, -1 off), zero loads, ground acceleration (bridge axes)."""
@@ -393,6 +401,15 @@ class FmuBridge(_FmuModel):
         positions are set: the rail displacements depend on nothing else)."""
         self.fmu.set_real(self.g_positions, positions)
         return self.fmu.get_real(self.g_disp).reshape(3, self.n).T.reshape(-1).copy()
+
+    def rail_displacements(self, start, end):
+        """Rail displacements (3n,) at the positions ``start`` and at ``end`` (current state): on the
+        spare load points in one set and one get when there are enough of them."""
+        if self.g_pair_positions is None:
+            return self.rail_displacement(start), self.rail_displacement(end)
+        self.fmu.set_real(self.g_pair_positions, np.concatenate([start, end]))
+        d = self.fmu.get_real(self.g_pair_disp).reshape(3, 2, self.n)
+        return (d[:, 0].T.reshape(-1).copy(), d[:, 1].T.reshape(-1).copy())
 
     def outputs(self, dt, any_on_deck):
         """(d, v, v_free, Y) of the rails per load point, (3n,) x 3 and (3n, 3n), and midspan outputs."""
@@ -546,8 +563,7 @@ class VehicleBridgeSystem(CoupledSystem):
             # the rails under the wheels at the step's start and end positions (bridge state frozen):
             # positions relative to the rail at the wheel's own start position, and the convective rail
             # velocity as the secant over the step (exact over a deck end's change of slope)
-            d_start = self.bridge.rail_displacement(start)
-            d_end = self.bridge.rail_displacement(end)
+            d_start, d_end = self.bridge.rail_displacements(start, end)
         self.bridge.set_inputs(positions, a_g)
         parts = []
         for vehicle, rotation in zip(self.vehicles, self._rot_vehicle):
@@ -614,7 +630,7 @@ class VehicleBridgeSystem(CoupledSystem):
         zero."""
         if self.sums.duration > 0.0:
             self.window.append(self.sums.copy())
-            while sum(w.duration for w in self.window) > SAFETY_INDEX_WINDOW_S - self.h + 1e-12:
+            while self.window and sum(w.duration for w in self.window) > SAFETY_INDEX_WINDOW_S - self.h + 1e-12:
                 self.window.pop(0)
         self.sums.reset()
 

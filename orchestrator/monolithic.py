@@ -107,6 +107,9 @@ class CoreBridge:
         self.model.state.load_position[:self.n] = positions
         return self.model.rail_displacement()[:3 * self.n].copy()
 
+    def rail_displacements(self, start, end):
+        return self.rail_displacement(start), self.rail_displacement(end)
+
     def outputs(self, dt, any_on_deck):
         m, n = self.model, 3 * self.n
         if self.exact_substeps:

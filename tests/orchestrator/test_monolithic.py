@@ -37,13 +37,12 @@ def test_fmu_boundary_changes_nothing(project_fmu_dir, tmp_path):
 def test_convergence_towards_the_fine_step_reference(project_fmu_dir, tmp_path):
     """Weak earthquake, no contact events in the co-simulations; reference: in-process run with exact
     sub-step mobilities at h = 0.25 ms, 0.2 s. Errors (max over time, relative to the peak) measured:
-    midspan vertical 4.0 %, 1.7 %, 0.7 %; car-body lateral acceleration 28 %, 12 %, 3.7 %; vertical
-    49 %, 21 %, 7 % at h = 2, 1, 0.5 ms: orders 1.2-1.7. Wheel forces of wheel 1 (since the gap-drift
-    fix the fine reference has no contact event): normal 2.1 %, 1.9 %, 0.85 %; lateral 54 %, 48 %, 5 %
-    of the 3.5 kN peak. The lateral error is the S1002/UIC60 contact-point jump at y = 0.25 mm: at
-    h = 1 and 2 ms the wheelset's lateral excursion (0.05 mm more than the reference's 0.21 mm) crosses
-    it and the contact angle jumps from 0.027 to 0.064 rad for 9 ms; so for the forces only a smaller
-    error at 0.5 ms than at 2 ms is asserted, not an order."""
+    midspan vertical 4.0 %, 1.7 %, 0.6 %; car-body lateral acceleration 14 %, 5.9 %, 1.9 %; vertical
+    50 %, 22 %, 7 % at h = 2, 1, 0.5 ms: orders 1.2-1.7. Wheel forces of wheel 1: normal 1.6 %,
+    1.2 %, 0.5 %; lateral 38 %, 14 %, 3.6 % of the 3.5 kN peak (before the tread's contact-point jump at
+    y = 0.25 mm was rounded, contact.geometry.GAP_SMOOTHING_*, 54 %, 48 %, 5 %: the lateral excursion
+    crossed the jump at h = 1 and 2 ms); for the forces only a smaller error at 0.5 ms than at 2 ms is
+    asserted, not an order."""
     duration = 0.2
     pga = {"x": 0.1, "y": 0.1, "z": 0.05}
     run_monolithic(_scenario(2.5e-4, pga, duration), tmp_path / "ref")
