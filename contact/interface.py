@@ -44,6 +44,7 @@ generalized coordinates (x, y, z, roll, pitch = spin perturbation, yaw) relative
 * Per-wheel output Q, P: lateral (track y) and vertical (track z) force of the rail on the wheel.
   Contact state per wheel: 0 separated, 1 tread, 2 flange, 3 two-point (tread and flange).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -208,7 +209,7 @@ class ContactStepSolver:
         if rel_pos.ndim != 2 or rel_pos.shape[1] != 6:
             raise InputError(f"rel_pos must have shape (n_wheelsets, 6), got {rel_pos.shape}")
         n_ws = rel_pos.shape[0]
-        if not np.isfinite(rel_pos).all():
+        if not math.isfinite(float(rel_pos.sum())):          # one sum: any inf or nan (or overflow)
             raise InputError("rel_pos must be finite")
         rel_vel = self._as_states("rel_vel", rel_vel, n_ws)
         free_rel_vel = self._as_states("free_rel_vel", free_rel_vel, n_ws)
@@ -233,11 +234,12 @@ class ContactStepSolver:
                 raise InputError(f"previous_state must have shape (n_wheelsets, 2) = ({n_ws}, 2), "
                                  f"got {prev_state.shape}")
             prev_state = prev_state.ravel()
-        finite = np.isfinite(rel_vel).all() and np.isfinite(free_rel_vel).all() and np.isfinite(Y).all()
+        # the kernel reports which input is not finite; here only whether the prediction can be formed
+        finite = math.isfinite(float(rel_vel.sum()) + float(free_rel_vel.sum()) + float(Y.sum()))
         v_pred = free_rel_vel
         if previous_loads is not None and finite:
             f_prev = np.asarray(previous_loads, dtype=float).reshape(-1)
-            if f_prev.shape != (6 * n_ws,) or not np.isfinite(f_prev).all():
+            if f_prev.shape != (6 * n_ws,) or not math.isfinite(float(f_prev.sum())):
                 raise InputError(f"previous_loads must be finite with shape (n_wheelsets, 6) = ({n_ws}, 6)")
             v_pred = free_rel_vel + (Y @ f_prev).reshape(n_ws, 6)
         for n_pass in range(1, _MIDPOINT_PASSES + 1):
@@ -250,7 +252,8 @@ class ContactStepSolver:
             status, v_end = out[-1], out[4][:, 6:]
             if status or not finite:
                 break
-            miss = 0.5 * h * np.max(np.hypot(v_end[:, 1] - v_pred[:, 1], _ROLL_LEVER_M * (v_end[:, 3] - v_pred[:, 3])))
+            dv = np.abs(v_end - v_pred)
+            miss = 0.5 * h * float((dv[:, 1] + _ROLL_LEVER_M * dv[:, 3]).max())   # >= the lateral/roll miss
             if miss <= _MIDPOINT_TOLERANCE_M:
                 break
             v_pred = v_end
