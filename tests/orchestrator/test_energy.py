@@ -14,8 +14,8 @@ def test_energy_balance_of_an_undamped_bridge_crossing(repo_root, tmp_path):
     """CRH380A coach with every damper removed, frictionless contact, undamped bridge, straight track:
     E_vehicle + E_bridge changes only by the work fed in at the moving contacts, ∫ f · V ∂d/∂s dt
     (the wheels follow the deflected deck at the held speed V). Measured: the exchange between the
-    vehicle and the bridge reaches ~206 J, the fed-in work ~54 J, the balance residual 3.6 J at h = 1 ms
-    and 1.9 J at 0.5 ms (first order in h, as the master's moving-rail kinematics and the quadrature of
+    vehicle and the bridge reaches ~206 J, the fed-in work ~53 J, the balance residual 2.5 J at h = 1 ms
+    and 1.3 J at 0.5 ms (first order in h, as the master's moving-rail kinematics and the quadrature of
     the fed-in work are; the closed contacts are held on the moving rails at position level, and that
     correction of the O(h^2)-per-step kinematic drift is what the residual measures)."""
     text = (repo_root / "vehicle_fmu" / "data" / "crh380a.toml").read_text()
@@ -47,4 +47,4 @@ def test_energy_balance_of_an_undamped_bridge_crossing(repo_root, tmp_path):
     assert events == 0
     assert max(exchange) > 150.0                     # the bridge really took up energy (J)
     assert abs(system.moving_contact_work) > 10.0
-    assert np.max(np.abs(residual)) < 0.025 * max(exchange)
+    assert np.max(np.abs(residual)) < 0.02 * max(exchange)
