@@ -4,7 +4,11 @@
   moving at the scenario's speed over ``bridge.fmu``, ground motion as in the scenario;
 - ``added_mass``: the design code's approach: the vehicle's mass spread uniformly over the deck
   (``mass_per_length`` + vehicle mass / bridge length, likewise the polar inertia) for the whole run,
-  no moving loads, ground motion as in the scenario.
+  no moving loads, ground motion as in the scenario. It carries the vehicle's mass but not its weight:
+  the bridge's displacements are relative to its static equilibrium under its own weight, so the
+  static deflection under the vehicle (~2.4 mm at midspan in the demo) is absent;
+- ``added_mass_moving_forces``: both, the added mass and the four axle loads moving over the deck: the
+  like-for-like counterpart of a coupled run (mass and weight of the vehicle, no vehicle dynamics).
 
 Both write timeseries.csv (ground acceleration, midspan displacements and accelerations, the load
 positions), events.json (empty), summary.json and scenario.toml like a coupled run.
@@ -25,7 +29,9 @@ from orchestrator.results import RunResults
 from orchestrator.scenario import Scenario
 from vbi_common import InputError
 
-MODES = ("moving_forces", "added_mass")
+MODES = ("moving_forces", "added_mass", "added_mass_moving_forces")
+_MOVING = ("moving_forces", "added_mass_moving_forces")
+_ADDED_MASS = ("added_mass", "added_mass_moving_forces")
 
 
 def fryba_midspan(t, entry_times, force_N, span_m, EI_Nm2, mass_per_length, speed_mps, modes=39):
@@ -68,7 +74,7 @@ def run_bridge_only(scenario: Scenario, output_dir, mode: str, duration=None, fm
     layout = LineLayout(speed, offsets, lead_start - offsets[0], scenario.bridge.position, scenario.bridge.length,
                         0.0)
     start = bridge_start_values(scenario)
-    if mode == "added_mass":
+    if mode in _ADDED_MASS:
         from bridge_fmu.model import BridgeParameters
         defaults = BridgeParameters()
         m = float(start.get("mass_per_length", defaults.mass_per_length))
@@ -94,7 +100,7 @@ def run_bridge_only(scenario: Scenario, output_dir, mode: str, duration=None, fm
                 if dt <= 1e-12:
                     break
                 a_g = np.zeros(3) if ground_motion is None else np.asarray(ground_motion.at(t + 0.5 * dt), float)
-                positions = layout.deck_positions(t + 0.5 * dt) if mode == "moving_forces" else -np.ones(N_WHEELSETS)
+                positions = layout.deck_positions(t + 0.5 * dt) if mode in _MOVING else -np.ones(N_WHEELSETS)
                 bridge.set_inputs(positions, a_g)
                 loads = np.zeros((N_WHEELSETS, 3))
                 loads[positions >= 0.0, 1] = -axle_load

@@ -6,8 +6,9 @@ resolved scenario) and the plots vehicle_response.png / bridge_vehicle_response.
 the run cleanly with everything written so far.
 
 --mode picks what is solved: coupled (default: the two FMUs), monolithic (the same equations on the
-FMUs' numerical cores in one process, a verification reference), moving_forces or added_mass (the
-bridge FMU alone with the vehicle replaced by moving static axle loads or by added deck mass).
+FMUs' numerical cores in one process, a verification reference), moving_forces, added_mass or
+added_mass_moving_forces (the bridge FMU alone with the vehicle replaced by moving static axle loads, by
+added deck mass without its weight, or by both: the like-for-like comparison of a coupled run).
 """
 from pathlib import Path
 
@@ -22,7 +23,8 @@ def add_common_arguments(parser, default_output):
     parser.add_argument("--fmu-dir", type=Path, default=None,
                         help="folder with vehicle.fmu and bridge.fmu (default: fmus/, else built into a cache)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("--mode", choices=("coupled", "monolithic", "moving_forces", "added_mass"),
+    parser.add_argument("--mode", choices=("coupled", "monolithic", "moving_forces", "added_mass",
+                                           "added_mass_moving_forces"),
                         default="coupled", help="what to solve (default: coupled co-simulation)")
 
 

@@ -56,3 +56,23 @@ def test_added_mass_mode_lowers_the_frequency_as_the_heavier_beam(project_fmu_di
     d = read_timeseries(tmp_path / "timeseries.csv")
     assert d["time"].size == 50 and np.all(d["load_position[1]"] == -1.0)
     assert out.summary["status"] == "completed"
+
+
+def test_added_mass_with_moving_forces_matches_fryba_on_the_heavier_beam(project_fmu_dir, tmp_path):
+    """added_mass_moving_forces = the axle loads moving over the beam with the vehicle's mass added:
+    Frýba's modal series for the beam of mass m0 + M_vehicle / L (undamped, no earthquake); peak within
+    0.2 % and the history within 0.5 % of the peak, as for moving_forces."""
+    entry = 0.05
+    s = scenario_from_dict({"simulation": {"duration": 0.75}, "bridge": {"position": 10.0, "entry_time": entry,
+                            "fmu_parameters": {"damping_ratio": 0.0}}, "track": {"curve_radius": 0.0},
+                            "ground_motion": {"source": "none"}})
+    run_bridge_only(s, tmp_path, "added_mass_moving_forces", fmu_dir=project_fmu_dir)
+    d = read_timeseries(tmp_path / "timeseries.csv")
+    p = _vehicle()
+    lb, lw = p.half_bogie_spacing, p.half_wheelbase
+    lag = np.array([0.0, 2 * lw, 2 * lb, 2 * lb + 2 * lw]) / SPEED
+    ref = fryba_midspan(d["time"] - 0.5e-3, entry + lag, p.total_mass * 9.81 / 4, 32.0, 3.45e10 * 10.947,
+                        33_900.0 + p.total_mass / 32.0, SPEED)
+    z = d["midspan_disp_z"]
+    assert z.min() == pytest.approx(ref.min(), rel=0.002)
+    assert np.max(np.abs(z - ref)) < 0.005 * abs(ref.min())

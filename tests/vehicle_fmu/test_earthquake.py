@@ -1,8 +1,7 @@
 """The paper's first example, short window: CRH380A-type coach at 83.33 m/s on a rigid track with
 R = 10 000 m, Loma Prieta 1989 Corralitos (RSN753) scaled to 1.0 g lateral, 1.5-3.2 s (the strong
-motion; the record peaks at 2.6 s). At 0.6 g the full run gives flange contact (Q/P up to 2.0) and offload
-factors up to 0.70 but no lift-off; at 1.0 g wheels 3 and 7 lift for 2-3 ms at 2.645 s and 2.93 s
-(measured, full run from 0 s) while wheels 4 and 8 run on their flanges. Checks lift-off and recontact with exactly zero normal force and a
+motion; the record peaks at 2.6 s). At 1.0 g the full run from 0 s (with the lateral bump stops and the
+drift-free contact of issue 10) lifts wheels 4 and 8 at 2.41 s and wheels 1, 2, 3, 5, 7 at 2.66 s. Checks lift-off and recontact with exactly zero normal force and a
 positive gap while separated, flange contact on the opposite wheel during a lift-off, and the safety
 factor histories. (The full 40 s run is examples/vehicle_rigid_track.py.)"""
 import numpy as np
