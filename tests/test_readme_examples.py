@@ -2,6 +2,7 @@
 import os
 import re
 import subprocess
+import warnings
 import sys
 from pathlib import Path
 
@@ -32,7 +33,16 @@ def test_readme_example_runs(script):
     (root / "out").mkdir(exist_ok=True)
     # `python` in the examples is the interpreter running the tests.
     env_path = str(Path(sys.executable).parent)
-    proc = subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=root, capture_output=True,
-                          text=True, timeout=600,
-                          env={**os.environ, "PATH": env_path + os.pathsep + os.environ["PATH"]})
+
+    def run():
+        return subprocess.run(["bash", "-euo", "pipefail", "-c", script], cwd=root, capture_output=True,
+                              text=True, timeout=600,
+                              env={**os.environ, "PATH": env_path + os.pathsep + os.environ["PATH"]})
+    proc = run()
+    if proc.returncode == 134 and "corrupted double-linked list" in proc.stderr:
+        # known teardown abort of a process that loaded a pythonfmu FMU (issue 12, "exit aborts"; seen once
+        # on `fmpy simulate` in a full fresh-clone run of 2026-12-18, 0 of 18 reruns, after the results were
+        # written): the example is run once more, a second abort fails the test
+        warnings.warn(f"README example aborted at exit (known pythonfmu teardown abort), run again:\n{script}")
+        proc = run()
     assert proc.returncode == 0, f"README example failed:\n{script}\n--- stdout\n{proc.stdout[-3000:]}\n--- stderr\n{proc.stderr[-3000:]}"
