@@ -1,5 +1,4 @@
-"""Time stepping of the vehicle with non-smooth contact (Moreau-Jean at the velocity level) and the
-one state container.
+"""Time stepping of the vehicle with non-smooth contact and the one state container.
 
 Smooth part: trapezoidal rule (average acceleration, A-stable, 2nd order) on M q'' + C q' + K q = f,
 with the contact loads f_c held constant over the step (impulse = f_c h):
@@ -8,10 +7,12 @@ with the contact loads f_c held constant over the step (impulse = f_c h):
     q1 = q0 + h/2 (v0 + v1)
 
 so the end-of-step wheelset velocities are exactly v_end = v_free + Y f_c with the constant mobility
-Y = B^T h S^-1 B (24 x 24, wheelset generalized coordinates). In ``rigid_track`` mode the contact
-step solver of ``contact.interface`` turns (positions, v_free, Y) into the loads of each sub-step
-(velocity-level Newton impact + creep), then the velocity update uses those impulses and the
-positions follow: Moreau-Jean with theta = 1/2. In ``coupled`` mode the loads come from the master.
+Y = B^T h S^-1 B (24 x 24, wheelset generalized coordinates). In ``rigid_track`` mode the vehicle is
+stepped as the co-simulation master steps it (:class:`RigidTrackSystem` under
+:func:`contact.stepping.advance`): the contact step of ``contact.interface`` turns (positions, v_free, Y
+and the previous step's contact memory) into the loads of each step (closed contacts held at position
+level, Newton impact, creep), the velocity and position updates follow, and every contact-state change
+is localised by rollback to ``event_tolerance``. In ``coupled`` mode the loads come from the master.
 
 The stiffest suspension mode is the wheelset yaw on the primary longitudinal springs (~30 Hz for the
 CRH380A set); the default internal step h = 1 ms gives omega h = 0.19 (period error < 0.4 %); a
@@ -215,7 +216,8 @@ class VehicleSimulator:
 
     def _first_free_step(self, st):
         """(remainder, v_free) of the first sub-step of length st.h from the current state: the explicit
-        quadratic-velocity forces frozen over the step and the end velocity without contact loads.
+        non-linear forces (rate-quadratic frame terms, bump stops: ``nonlinear_remainder``) frozen over
+        the step and the end velocity without contact loads.
 
         Memoised on the exact bits of (time, h, q, v, ground_acc): the coupled prediction and the
         following do_step share one evaluation, and any change of the state (do_step, a restored copy,
