@@ -192,11 +192,23 @@ def start_client(workers=None, scheduler=None):
     n = workers or os.cpu_count() or 1
     # worker-saturation 1: a worker holds only the run it is running, so a run that kills its worker
     # takes no queued run down with it
+    saved = dict(os.environ)
     with dask.config.set({"distributed.scheduler.allowed-failures": 0,
                           "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
+    restore_environ(saved)
     return Client(cluster), cluster
+
+
+def restore_environ(saved):
+    """Put os.environ back as ``saved``: a LocalCluster's nannies set their workers' environment in this
+    process (PYTHONHASHSEED, MALLOC_TRIM_THRESHOLD_, *_NUM_THREADS, __DASK_PARENT_PID) and leave it there,
+    so every later child process of this one would inherit it (a fixed PYTHONHASHSEED made the teardown
+    abort of a pythonfmu process, issue 12, repeat deterministically in the test suite)."""
+    for key in set(os.environ) - set(saved):
+        del os.environ[key]
+    os.environ.update(saved)
 
 
 def run_study(spec: StudySpec, output_dir, workers=None, scheduler=None, client=None, run_function=None,
@@ -244,6 +256,7 @@ def _submit_and_collect(pending, spec, output_dir, table, result, workers, sched
 
     own = client is None
     cluster = None
+    environ = dict(os.environ)
     if own:
         client, cluster = start_client(workers, scheduler)
     bar = None
@@ -292,3 +305,4 @@ def _submit_and_collect(pending, spec, output_dir, table, result, workers, sched
             client.close()
             if cluster is not None:
                 cluster.close()
+            restore_environ(environ)          # the nannies set it again when they (re)started workers

@@ -60,10 +60,13 @@ def quick_run(scenario, output_dir, duration_s, fmu_dir, deadline):
 
 @pytest.fixture(scope="module")
 def client():
+    from orchestrator.study.runner import restore_environ
+    environ = dict(os.environ)
     client, cluster = start_client(workers=2)
     yield client
     client.close()
     cluster.close()
+    restore_environ(environ)        # the nannies' worker environment (runner.restore_environ)
 
 
 def _quick_spec(levels, **study):
