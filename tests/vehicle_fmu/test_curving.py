@@ -116,9 +116,6 @@ def test_steady_curving_moment_balance_rigid_track_simulation(crh380a):
     V, R = 55.0, 2000.0
     sim = VehicleSimulator(crh380a, speed=V, curve_radius=R, cant=0.0, contact_mode=0)
     model = sim.model
-    # the step's explicit load must contain the bump stops: route them through the remainder the
-    # integrator evaluates (unused, and harmless, once vehicle_fmu.model calls nonlinear_remainder(q, v))
-    model.frame_force_remainder = lambda v: model.nonlinear_remainder(sim.state.q, v)
     transient, window, h = 0.5, 3.0, 1e-3
     for _ in range(int(round(transient / h))):
         sim.do_step(h)
