@@ -18,7 +18,7 @@ from pathlib import Path
 import numba
 from numba.core import caching
 
-__all__ = ["kernel", "kernel_cache_dir"]
+__all__ = ["kernel", "kernel_cache_dir", "kernels_cached"]
 
 # public names from numba 0.64 on, underscored before
 _UserProvidedCacheLocator = getattr(caching, "UserProvidedCacheLocator", None) or caching._UserProvidedCacheLocator
@@ -43,6 +43,16 @@ def kernel_cache_dir():
         os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
         "seismic-vbi", "numba")
     return os.path.join(root, "contact-" + _DIGEST.hex()[:20])
+
+
+def kernels_cached():
+    """Whether compiled kernels of this version of the sources are on disk (else the first contact step of
+    the process compiles them: tens of seconds)."""
+    d = kernel_cache_dir()
+    try:
+        return any(name.endswith(".nbi") for name in os.listdir(d))
+    except OSError:
+        return False
 
 
 class ContactKernelCacheLocator(_UserProvidedCacheLocator):

@@ -821,6 +821,10 @@ def run_scenario(scenario: Scenario, output_dir, duration=None, fmu_dir=None, pr
     if not duration > 0:
         raise InputError(f"--duration must be > 0 s, got {duration}")
     ground_motion = scenario.build_ground_motion()
+    from contact.jit import kernels_cached
+    if not kernels_cached():
+        log("compiling the contact kernels (once per machine and version of the contact sources, "
+            "about 30-60 s; later runs load them in under a second) ...")
     if system_factory is None:
         fmu_paths = locate_fmus(fmu_dir, log=log)
         system = VehicleBridgeSystem(scenario, fmu_paths, ground_motion)
