@@ -50,6 +50,9 @@ for name, start in (("embankment", 0.0), ("bridge", None)):
         if r > 0:                               # the first run compiles and loads: not timed
             best = min(best, wall)
     out[name] = 1e3 * best / n
+    solver = system.solver                          # passes of the contact step per step (this tree only)
+    if getattr(solver, "steps_solved", 0):
+        out[name + " passes"] = solver.passes_solved / solver.steps_solved
 print("RESULT " + json.dumps(out))
 """
 
@@ -81,9 +84,11 @@ def main():
         base = measure(export(args.baseline, Path(tmp) / "baseline"), args.duration, args.repeats)
     new = measure(ROOT, args.duration, args.repeats)
     print(f"coupled step, demo scenario without earthquake, in process, best of {args.repeats}:")
-    for name in new:
+    for name in base:
+        passes = new.get(name + " passes")
         print(f"  {name:10s}  baseline {args.baseline}: {base[name]:.3f} ms/step   this tree: {new[name]:.3f} ms/step"
-              f"   ratio {new[name] / base[name]:.2f}")
+              f"   ratio {new[name] / base[name]:.2f}"
+              + (f"   (contact step passes per coupling step: {passes:.3f})" if passes else ""))
 
 
 if __name__ == "__main__":

@@ -28,6 +28,9 @@ class CoupledSystem:
     def step(self, h: float) -> np.ndarray:
         raise NotImplementedError
 
+    def begin_coupling_step(self) -> None:
+        """Called by a run loop before each call of :func:`advance` (per-step bookkeeping); no-op here."""
+
     def snapshot(self):
         raise NotImplementedError
 

@@ -681,24 +681,26 @@ class VehicleBridgeSystem(CoupledSystem):
         over :data:`SAFETY_INDEX_WINDOW_S` (:func:`contact.safety.derailment_factor`, ``offload_factor``;
         NaN if the window holds nothing else), the gap and contact angle of the last sub-step, the state,
         and the impact impulse (N s)."""
+        from contact.safety import derailment_factor, offload_factor
         r, sums = self.last, self.sums
-        g = np.asarray(r.normal_gap_end_m, dtype=float)
-        gap = np.minimum(g[..., 0], g[..., 1]).reshape(-1)          # nan-propagating like np.min
-        gap = np.where(self.contact_state > 0, 0.0, np.maximum(gap, 0.0))
         N = np.asarray(r.normal_force_N, dtype=float)
         angle = np.asarray(r.contact_angle_rad, dtype=float)
         angle = np.where(N[..., 1] > N[..., 0], angle[..., 1], angle[..., 0]).reshape(-1)
         normal, Q, P = sums.average()
         Q_r, P_r = (StepSums.combined(self.window + [sums]) if self.window else sums).regular()
-        defined = np.isfinite(P_r)
-        Q_abs = np.abs(np.where(defined, Q_r, 0.0))
-        P_d = np.where(defined, P_r, 0.0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q_over_p = np.where(P_d > 0.0, Q_abs / np.where(P_d > 0.0, P_d, 1.0), np.where(Q_abs > 0.0, np.inf, 0.0))
-        offload = (self.static_wheel_load - P_d) / self.static_wheel_load
-        q_over_p[~defined] = np.nan
-        offload[~defined] = np.nan
-        return (normal, Q, P, q_over_p, offload, gap, angle, self.contact_state.astype(float), sums.impact.copy())
+        undefined = ~np.isfinite(P_r)
+        Q_r[undefined] = P_r[undefined] = 0.0
+        q_over_p = np.asarray(derailment_factor(Q_r, P_r), dtype=float)
+        offload = np.asarray(offload_factor(P_r, self.static_wheel_load), dtype=float)
+        q_over_p[undefined] = offload[undefined] = np.nan
+        return (normal, Q, P, q_over_p, offload, self.wheel_gaps(), angle, self.contact_state.astype(float),
+                sums.impact.copy())
+
+    def wheel_gaps(self):
+        """Per wheel the smallest predicted end-of-step gap of its two points (m), 0 while in contact."""
+        g = np.asarray(self.last.normal_gap_end_m, dtype=float)
+        gap = np.minimum(g[..., 0], g[..., 1]).reshape(-1)          # nan-propagating like np.min
+        return np.where(self.contact_state > 0, 0.0, np.maximum(gap, 0.0))
 
     def row(self):
         return np.concatenate([[self.time], self.ground_acc, self.carbody, *self.wheel_quantities(),
@@ -757,7 +759,7 @@ def record_events(results, flights, system, events, state_before, step):
                           impulse_Ns=float(sums.impact[w]), vertical_impulse_Ns=P, lateral_impulse_Ns=Q,
                           impulse_ratio=abs(Q) / P if P > 0.0 else math.inf)
     if flights.open:
-        flights.update(system.wheel_quantities()[5])
+        flights.update(system.wheel_gaps())
 
 
 def flight_summary(flights, events) -> dict:
@@ -860,9 +862,7 @@ def run_scenario(scenario: Scenario, output_dir, duration=None, fmu_dir=None, pr
                 step = min(h, duration - system.time)
                 if step <= 1e-12:
                     break
-                begin = getattr(system, "begin_coupling_step", None)
-                if begin is not None:
-                    begin()
+                system.begin_coupling_step()
                 state_before = system.contact_state.copy()
                 events = advance(system, step, sim.event_tolerance, sim.max_event_bisections,
                                  sim.max_localised_events_per_step)

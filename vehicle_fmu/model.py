@@ -182,12 +182,10 @@ class VehicleSimulator:
         if self.contact_mode == RIGID_TRACK:
             from contact.stepping import advance
             system = RigidTrackSystem(self)
-            impulses = np.zeros(N_WHEELS)
             events = []
             for _ in range(n):
                 events += advance(system, h, self.event_tolerance)
-                impulses += system.impact_impulse
-            self.state.wheels.impact_impulse = impulses
+            self.state.wheels.impact_impulse = system.impact_impulse      # summed over the whole step
             self.last_events = events
             s = self.state
         else:
@@ -384,7 +382,7 @@ class RigidTrackSystem:
 
     def __init__(self, sim: VehicleSimulator):
         self.sim = sim
-        self.impact_impulse = np.zeros(N_WHEELS)     # summed over the steps of one advance() call
+        self.impact_impulse = np.zeros(N_WHEELS)     # summed over the steps taken (rollbacks undone)
 
     @property
     def time(self):
@@ -399,9 +397,9 @@ class RigidTrackSystem:
         st = sim.stepper(dt)
         s = sim.state
         _, v_free = sim._first_free_step(st)
-        w = sim.model.B.T
-        res = sim.contact_solver.solve((w @ s.q).reshape(N_WHEELSETS, 6), (w @ s.v).reshape(N_WHEELSETS, 6),
-                                       (w @ v_free).reshape(N_WHEELSETS, 6), st.mobility, sim.track.speed, dt,
+        ws = WHEELSET_DOFS                            # B^T x: the wheelsets' block of x
+        res = sim.contact_solver.solve(s.q[ws].reshape(N_WHEELSETS, 6), s.v[ws].reshape(N_WHEELSETS, 6),
+                                       v_free[ws].reshape(N_WHEELSETS, 6), st.mobility, sim.track.speed, dt,
                                        previously_loaded=s.wheels.loaded_points,
                                        previous_state=s.wheels.state.reshape(N_WHEELSETS, 2),
                                        previous_loads=s.wheelset_loads)

@@ -69,7 +69,7 @@ def step(solver, q, v, f_ext, speed, n_ws=1, previous=None):
     step's position-level terms assume it)."""
     Y, m_inv = free_wheelset(n_ws)
     v_free = v + H * f_ext * np.tile(m_inv, (n_ws, 1))
-    memory = {} if previous is None else dict(previously_loaded=previous.loaded, previous_state=previous.state)
+    memory = {} if previous is None else previous.memory()
     res = solver.solve(q, v, v_free, Y, speed, H, **memory)
     return res, res.velocity_end
 

@@ -98,9 +98,8 @@ class _CoupledOnRigidRails:
         sim = self.vehicle
         v_free, Y = sim.coupled_prediction(dt)
         memory = (dict(previously_loaded=sim.state.wheels.loaded_points,
-                       previous_state=self.contact_state.reshape(4, 2)) if self.last is None
-                  else dict(previously_loaded=self.last.loaded, previous_state=self.last.state))
-        memory["previous_loads"] = sim.state.wheelset_loads            # the loads set in the last step
+                       previous_state=self.contact_state.reshape(4, 2), previous_loads=sim.state.wheelset_loads)
+                  if self.last is None else self.last.memory())
         self.last = self.solver.solve(sim.wheelset_positions(), sim.wheelset_velocities(), v_free, Y,
                                       sim.track.speed, dt, **memory)
         sim.do_step(dt, self.last.wheelset_loads)
